@@ -1,0 +1,51 @@
+"""Set up a virtual environment and run rigdyn's main job or its tests.
+
+    python3 dev.py reproduce [ARGS...]   # rigdyn reproduce ARGS (default: every scenario)
+    python3 dev.py test                  # the test suite, then `rigdyn reproduce --quick`
+
+Only Python (>= 3.11) and pip are needed: the script creates `.venv` beside itself on first use
+and installs rigdyn into it (editable, with the test extra).
+"""
+
+import subprocess
+import sys
+import venv
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent
+VENV = ROOT / ".venv"
+BIN = VENV / ("Scripts" if sys.platform == "win32" else "bin")
+STAMP = VENV / ".rigdyn-installed"
+
+
+def ensure_environment() -> None:
+    """Create the virtual environment and install rigdyn, once per change of pyproject.toml."""
+    if not (BIN / "python").exists():
+        venv.EnvBuilder(with_pip=True).create(VENV)
+    recipe = (ROOT / "pyproject.toml").read_text()
+    if STAMP.exists() and STAMP.read_text() == recipe:
+        return
+    pip = [str(BIN / "python"), "-m", "pip", "install", "--quiet", "--disable-pip-version-check"]
+    subprocess.run([*pip, "-e", f"{ROOT}[test]"], check=True)
+    STAMP.write_text(recipe)
+
+
+def run(*command: str) -> int:
+    return subprocess.run([str(BIN / command[0]), *command[1:]], cwd=ROOT).returncode
+
+
+def main(argv: list[str]) -> int:
+    if not argv or argv[0] not in ("reproduce", "test"):
+        print("usage: python3 dev.py reproduce [ARGS...] | python3 dev.py test", file=sys.stderr)
+        return 2
+    ensure_environment()
+    if argv[0] == "reproduce":
+        return run("rigdyn", "reproduce", *argv[1:])
+    status = run("python", "-m", "pytest", "-q", *argv[1:])
+    if status not in (0, 5):  # 5: pytest collected no test
+        return status
+    return run("rigdyn", "reproduce", "--quick", "--out", str(ROOT / "rigdyn-out" / "quick"))
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

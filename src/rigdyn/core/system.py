@@ -1,0 +1,231 @@
+"""The model protocol: parameters, states, modes, guards, inputs, delays.
+
+A model is data plus pure compiled functions. Every function works on ONE member and takes the
+state on the last (only) axis, so the event-accurate integrator and the ensemble engine call the very
+same code. The signatures, with ``x`` the continuous state, ``u`` the plant inputs, ``z`` the discrete
+state (held inputs, latched values, controller flags), ``p`` the parameter array and ``xd`` the
+delayed states (all 1-D float64 arrays):
+
+==========================  =====================================================================
+``rhs(t, x, u, p, dx)``     a mode's vector field: writes dx/dt into ``dx``
+``condition(t, x, u, z, p)`` a guard's value; the guard fires where it crosses zero
+``reset(t, x, u, z, p)``    a guard's jump: modifies ``x`` and ``z`` in place
+``inputs(t, x, xd, z, p, u)`` computes the plant inputs ``u`` (controller, actuator, forcing)
+``sample(k, t, x, xd, z, p, key)`` discrete update at ``t = t0 + k * sample_period`` (zero-order
+                            hold, noise); ``key`` is the member's random key (see ``core.random``)
+``lags(t, x, z, p, out)``   the current lag [s] of each delayed state
+``history(t, t0, x0, p, out)`` the state before ``t0`` (default: ``x0``)
+==========================  =====================================================================
+
+A mode switch is a declared :class:`Guard` with a crossing direction and a reset, never an ``if``
+hidden inside a right-hand side.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from rigdyn.errors import ConfigError
+
+Kernel = Callable[..., Any]  # a numba-compiled function (CPUDispatcher)
+
+
+@dataclass(frozen=True)
+class Params:
+    """Base of every parameter set: a frozen dataclass of floats in SI units.
+
+    Subclasses declare their fields with a comment giving unit and source, e.g.
+    ``k: float = 19.0  # torsional stiffness [N m/rad], thesis Eq. 4.1``.
+    """
+
+    def to_array(self) -> np.ndarray:
+        """The fields in declaration order as a float64 array, for compiled kernels."""
+        return np.array([float(getattr(self, f.name)) for f in dataclasses.fields(self)])
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """Field names in the order of :meth:`to_array`."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    @classmethod
+    def index(cls, name: str) -> int:
+        """Position of field ``name`` in :meth:`to_array` (for kernels that read ``p[i]``)."""
+        names = cls.names()
+        if name not in names:
+            raise ConfigError("parameter", name, f"one of {', '.join(names)}")
+        return names.index(name)
+
+    def replace(self, **changes: float) -> "Params":
+        """A copy with some fields changed."""
+        return dataclasses.replace(self, **changes)
+
+    def as_dict(self) -> dict[str, float]:
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A named state, input or discrete variable with its unit and a long name."""
+
+    name: str
+    unit: str
+    long_name: str = ""
+
+
+@dataclass(frozen=True)
+class Mode:
+    """A mode of a hybrid system: a name and its vector field ``rhs(t, x, u, p, dx)``."""
+
+    name: str
+    rhs: Kernel
+
+
+@dataclass(frozen=True)
+class Guard:
+    """A switching surface ``condition(t, x, u, z, p) = 0``.
+
+    Parameters
+    ----------
+    name : str
+        What the crossing means ("impact", "stick", "break-away").
+    condition : Kernel
+        ``condition(t, x, u, z, p) -> float``.
+    direction : int
+        +1 fires on crossings from negative to positive, -1 from positive to negative, 0 both.
+    reset : Kernel or None
+        ``reset(t, x, u, z, p)``, applied in place at the crossing; None leaves the state as is.
+    active_in : tuple of str or None
+        Modes in which the guard is watched; None means every mode.
+    target : str, tuple of str, or None
+        Mode after the crossing; None keeps the current mode. With a tuple the reset chooses:
+        it returns the index of the mode in the tuple (a ball that no longer bounces comes to rest).
+    terminal : bool
+        Stop the run at the crossing (status TERMINATED).
+    """
+
+    name: str
+    condition: Kernel
+    direction: int = 0
+    reset: Kernel | None = None
+    active_in: tuple[str, ...] | None = None
+    target: str | tuple[str, ...] | None = None
+    terminal: bool = False
+
+    def __post_init__(self) -> None:
+        if self.direction not in (-1, 0, 1):
+            raise ConfigError(f"guard {self.name!r}.direction", self.direction, "-1, 0 or +1")
+        if isinstance(self.target, tuple) and self.reset is None:
+            raise ConfigError(f"guard {self.name!r}.reset", None, "a reset that returns the index of the target mode")
+
+    @property
+    def targets(self) -> tuple[str, ...]:
+        """The modes this guard can switch to."""
+        if self.target is None:
+            return ()
+        return self.target if isinstance(self.target, tuple) else (self.target,)
+
+
+@dataclass(frozen=True)
+class Delay:
+    """A delayed copy of state ``state`` (index into x).
+
+    ``lag`` [s] is a constant lag; None means the lag varies and comes from ``System.lags``.
+    Constant lags also give the integrators their breaking points (t0 + k lag), where the
+    solution's derivatives jump.
+    """
+
+    state: int
+    lag: float | None = None
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class System:
+    """A hybrid dynamical system in the form every rigdyn integrator runs.
+
+    Parameters
+    ----------
+    name : str
+        Short name, used in outputs.
+    states : tuple of Variable
+        The continuous states, in the order of ``x``.
+    params : Params
+        Parameter values (SI). Kernels receive ``params.to_array()``.
+    modes : tuple of Mode
+        At least one; the first is the default initial mode.
+    guards : tuple of Guard
+        Switching surfaces, watched in the modes they name.
+    inputs : tuple of Variable
+        Plant inputs ``u``, computed by ``input_law`` (zero when it is None).
+    discrete : tuple of Variable
+        Discrete states ``z``, changed only by resets and ``sample``.
+    input_law, sample, lags, history : Kernel or None
+        See the module docstring.
+    sample_period : float
+        Period [s] of ``sample`` (0: never called).
+    delays : tuple of Delay
+        Delayed states read by ``input_law`` and ``sample`` through ``xd``.
+    max_lag : float
+        Largest lag [s] any delay can take; history older than this is discarded (set from
+        the constant lags when all are constant).
+    """
+
+    name: str
+    states: tuple[Variable, ...]
+    params: Params
+    modes: tuple[Mode, ...]
+    guards: tuple[Guard, ...] = ()
+    inputs: tuple[Variable, ...] = ()
+    discrete: tuple[Variable, ...] = ()
+    input_law: Kernel | None = None
+    sample: Kernel | None = None
+    sample_period: float = 0.0
+    delays: tuple[Delay, ...] = ()
+    lags: Kernel | None = None
+    max_lag: float = 0.0
+    history: Kernel | None = None
+    _compiled: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if not self.modes:
+            raise ConfigError(f"{self.name}.modes", (), "at least one Mode")
+        names = self.mode_names
+        for g in self.guards:
+            for m in (g.active_in or ()) + g.targets:
+                if m not in names:
+                    raise ConfigError(f"guard {g.name!r} mode", m, f"one of {', '.join(names)}")
+        constant = all(d.lag is not None for d in self.delays)
+        if self.delays and not constant and (self.lags is None or self.max_lag <= 0):
+            raise ConfigError(f"{self.name}.lags", self.lags, "a lags kernel and max_lag > 0 for variable lags")
+        for d in self.delays:
+            if d.lag is not None and d.lag <= 0:
+                raise ConfigError(f"delay {d.name or d.state}.lag", d.lag, "a number > 0")
+        if self.delays and constant and self.max_lag <= 0:
+            object.__setattr__(self, "max_lag", max(d.lag for d in self.delays))
+        if self.sample is not None and self.sample_period <= 0:
+            raise ConfigError(f"{self.name}.sample_period", self.sample_period, "a number > 0")
+
+    @property
+    def n_states(self) -> int:
+        return len(self.states)
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.states)
+
+    @property
+    def mode_names(self) -> tuple[str, ...]:
+        return tuple(m.name for m in self.modes)
+
+    def mode_index(self, name: str) -> int:
+        if name not in self.mode_names:
+            raise ConfigError("mode", name, f"one of {', '.join(self.mode_names)}")
+        return self.mode_names.index(name)
+
+    def with_params(self, params: Params) -> "System":
+        """The same system with other parameter values (compiled kernels are shared)."""
+        return dataclasses.replace(self, params=params, _compiled=self._compiled)

@@ -1,0 +1,1 @@
+"""Small reference systems used by the tests, the benchmarks and the example scenario."""
