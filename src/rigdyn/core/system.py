@@ -24,7 +24,7 @@ hidden inside a right-hand side.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
@@ -188,7 +188,6 @@ class System:
     lags: Kernel | None = None
     max_lag: float = 0.0
     history: Kernel | None = None
-    _compiled: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if not self.modes:
@@ -228,4 +227,12 @@ class System:
 
     def with_params(self, params: Params) -> "System":
         """The same system with other parameter values (compiled kernels are shared)."""
-        return dataclasses.replace(self, params=params, _compiled=self._compiled)
+        return dataclasses.replace(self, params=params)
+
+    def structure(self) -> tuple:
+        """What compiled code depends on: the kernels, guards, delays and sizes, not the values.
+
+        Systems with the same structure share their compiled integrators."""
+        guards = tuple((g.condition, g.direction, g.reset, g.active_in, g.target, g.terminal) for g in self.guards)
+        return (tuple(m.rhs for m in self.modes), self.mode_names, guards, len(self.inputs), len(self.discrete),
+                self.input_law, self.sample, self.delays, self.lags, self.history)

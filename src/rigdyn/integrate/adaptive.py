@@ -338,10 +338,15 @@ def make_adaptive_kernel(a: Assembled):
                 break
             guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
             armed[:] = g
-            if not math.isnan(armed[first]):
-                armed[first] = 0.0  # just fired: re-armed once it moves away from zero
             deriv(t, x, z, p, mode, t0, x0, hist, n_hist, w, K[0])
             n_rhs += 1
+            # the guard that fired sits at zero: arm it with its sign a nudge later along the new
+            # motion, so it cannot fire again at the reset point but sees the next crossing
+            nudge = max(100.0 * event_tol, 1e-12 * abs(t))
+            for i in range(nx):
+                xs[i] = x[i] + nudge * K[0, i]
+            guards_at(t + nudge, xs, z, p, mode, t0, x0, hist, n_hist, w, g)
+            armed[first] = g[first]
         return status, i_save, n_ev, n_steps, n_rej, n_rhs, mode
 
     return solve

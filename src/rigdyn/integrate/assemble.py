@@ -68,10 +68,22 @@ def _compile(source: str, name: str, namespace: dict) -> Any:
     return numba.njit(namespace[name])
 
 
+_CACHE: dict[tuple, dict] = {}
+
+
+def compiled(system: System, kind: str, build) -> Any:
+    """The compiled function ``kind`` of systems with this structure, built once per process."""
+    entry = _CACHE.setdefault(system.structure(), {})
+    if kind not in entry:
+        entry[kind] = build(assemble(system))
+    return entry[kind]
+
+
 def assemble(system: System) -> Assembled:
-    """Compile (once per system object) the dispatch functions of ``system``."""
-    if "assembled" in system._compiled:
-        return system._compiled["assembled"]
+    """Compile (once per structure, see ``System.structure``) the dispatch functions of ``system``."""
+    entry = _CACHE.setdefault(system.structure(), {})
+    if "assembled" in entry:
+        return entry["assembled"]
     modes = system.mode_names
     ns: dict = {"np": np, "inputs": system.input_law or _no_inputs}
     for i, m in enumerate(system.modes):
@@ -123,5 +135,5 @@ def assemble(system: System) -> Assembled:
         has_sample=system.sample is not None,
         constant_lags=np.array([d.lag for d in system.delays if d.lag is not None], dtype=np.float64),
     )
-    system._compiled["assembled"] = assembled
+    entry["assembled"] = assembled
     return assembled

@@ -210,10 +210,15 @@ def make_member_kernel(a: Assembled):
                 guards_at(t_first, x, z, p, mode, t0, h, x0, w, n, g_a)
                 for k in range(n_guards):
                     armed[k] = g_a[k]
-                if not math.isnan(armed[first]):
-                    armed[first] = 0.0  # just fired: re-armed once it moves away from zero
                 ta = t_first
                 deriv(ta, x, z, p, mode, t0, h, x0, w, n, k1)
+                # the guard that fired sits at zero: arm it with its sign a nudge later along the
+                # new motion, so it cannot fire again at the reset point but sees the next crossing
+                nudge = 1e-7 * h
+                for i in range(nx):
+                    xe[i] = x[i] + nudge * k1[i]
+                guards_at(ta + nudge, xe, z, p, mode, t0, h, x0, w, n, g_a)
+                armed[first] = g_a[first]
             if status == Status.SUCCESS:
                 x[:] = xs
                 if n_guards > 0:

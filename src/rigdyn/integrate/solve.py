@@ -8,16 +8,12 @@ from rigdyn.core.random import member_keys
 from rigdyn.core.system import System
 from rigdyn.errors import ConfigError, Status
 from rigdyn.integrate.adaptive import make_adaptive_kernel
-from rigdyn.integrate.assemble import assemble
+from rigdyn.integrate.assemble import assemble, compiled
 from rigdyn.integrate.solution import Solution
 
 BREAKING_POINT_ORDER = 6  # beyond this many lags a derivative jump is smoothed past the method's order
 
 
-def _kernel(system: System):
-    if "adaptive" not in system._compiled:
-        system._compiled["adaptive"] = make_adaptive_kernel(assemble(system))
-    return system._compiled["adaptive"]
 
 
 def _positive(name: str, value: float) -> float:
@@ -106,7 +102,7 @@ def solve(
     out_mode = np.full(save.shape[0], -1, dtype=np.int64)
     ev_t, ev_k, ev_m = np.empty(max_events), np.empty(max_events, np.int64), np.empty(max_events, np.int64)
     ev_xb, ev_xa = np.empty((max_events, nx)), np.empty((max_events, nx))
-    status, n_saved, n_ev, n_steps, n_rej, n_rhs, _ = _kernel(system)(
+    status, n_saved, n_ev, n_steps, n_rej, n_rhs, _ = compiled(system, "adaptive", make_adaptive_kernel)(
         x, z, mode, system.params.to_array(), key, t0, t1, rtol, atol, float(first_step),
         float(max_step), event_tol, save, stops, float(system.sample_period), float(system.max_lag),
         int(max_steps), float(max_event_rate), out_x, out_mode, ev_t, ev_k, ev_xb, ev_xa, ev_m)

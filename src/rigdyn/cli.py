@@ -1,0 +1,249 @@
+"""The ``rigdyn`` command: list, reproduce and run scenarios.
+
+Every bad argument or configuration value ends the command with one line on stderr,
+``rigdyn: error: <field>: got <value>; allowed: <what>``, and exit status 2, never a traceback.
+A scenario that fails while running is not a bad argument: it is reported in summary.json, the other
+scenarios still run, and the exit status is 1 at the end.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+import traceback
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Annotated, Any
+
+import click
+import pydantic
+from tqdm import tqdm
+
+from rigdyn.config import MISSING, Config, config_error, load_toml
+from rigdyn.errors import ConfigError
+from rigdyn.report import build_summary, scenario_entry, write_html, write_summary
+from rigdyn.scenarios import registry
+from rigdyn.scenarios.base import Quantity, Scenario, check_dataset
+
+__all__ = ["cli", "main"]
+
+EXIT_FAILED = 1  # some scenario failed
+EXIT_USAGE = 2  # a bad argument or configuration value (as click's own usage errors)
+EXIT_INTERRUPTED = 130  # the shell's convention for Ctrl-C
+
+# click >= 8.2 raises this for a bare `rigdyn`; older versions print the help themselves.
+_NO_ARGS_HELP = getattr(click.exceptions, "NoArgsIsHelpError", ())
+
+
+class _Rigdyn(click.Group):
+    """A click group whose errors are one line each (``rigdyn: error: ...``)."""
+
+    def main(  # type: ignore[override]
+        self,
+        args: Sequence[str] | None = None,
+        prog_name: str | None = None,
+        complete_var: str | None = None,
+        standalone_mode: bool = True,
+        **extra: Any,
+    ) -> int:
+        """Run the command line; exit (``standalone_mode``) or return the exit status."""
+        try:
+            code = super().main(
+                args, prog_name or "rigdyn", complete_var, standalone_mode=False, **extra
+            )
+            code = code if isinstance(code, int) else 0
+        except _NO_ARGS_HELP as help_:
+            click.echo(help_.ctx.get_help() if help_.ctx else "")
+            code = 0
+        except click.ClickException as error:
+            code = _fail(error.format_message(), error.exit_code)
+        except ConfigError as error:
+            code = _fail(str(error), EXIT_USAGE)
+        except pydantic.ValidationError as error:
+            code = _fail(str(config_error(error)), EXIT_USAGE)
+        except click.Abort:
+            code = _fail("interrupted", EXIT_INTERRUPTED)
+        except OSError as error:  # e.g. the disk filled up while writing summary.json
+            code = _fail(str(error), EXIT_FAILED)
+        if standalone_mode:
+            sys.exit(code)
+        return code
+
+
+def _fail(message: str, code: int) -> int:
+    click.echo(f"rigdyn: error: {' '.join(message.split())}", err=True)
+    return code
+
+
+class _Validated(click.ParamType):
+    """A command line value validated by pydantic, so that its error reads like a config error."""
+
+    def __init__(self, annotation: Any, name: str):
+        self.annotation, self.name = annotation, name
+        self._adapter: pydantic.TypeAdapter[Any] = pydantic.TypeAdapter(annotation)
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        # Command line text is read as JSON so that "0" is reported as the number 0.
+        try:
+            if isinstance(value, str):
+                return self._adapter.validate_json(value)
+            return self._adapter.validate_python(value)
+        except pydantic.ValidationError as error:
+            option = max(param.opts, key=len) if param is not None else self.name
+            raise config_error(error, self.annotation, prefix=option) from None
+
+
+def _cpu_count() -> int:
+    """CPUs this process may use (the affinity mask, where the platform has one)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+_workers_option = click.option(
+    "--workers",
+    type=_Validated(Annotated[int, pydantic.Field(ge=1)], "N"),
+    default=_cpu_count(),
+    show_default="the number of usable CPUs",
+    help="Threads or processes a scenario may use.",
+)
+_out_option = click.option(
+    "--out",
+    metavar="DIR",
+    default="rigdyn-out",
+    show_default=True,
+    help="Folder for the .nc and .png files, summary.json and report.html.",
+)
+
+
+@click.group(cls=_Rigdyn, context_settings={"help_option_names": ["-h", "--help"]})
+def cli() -> None:
+    """Reproduce the figures and tables of the thesis, or run your own scenario."""
+
+
+@cli.command(name="list")
+def list_() -> None:
+    """List the scenarios: id and title."""
+    scenarios = registry.all_scenarios()
+    if not scenarios:
+        click.echo("no scenarios are registered", err=True)
+    width = max((len(s.id) for s in scenarios), default=0)
+    for scenario in scenarios:
+        click.echo(f"{scenario.id:<{width}}  {scenario.title}")
+
+
+@cli.command()
+@click.argument("ids", nargs=-1, metavar="[ID]...")
+@click.option("--quick", is_flag=True, help="Reduced sizes that run in minutes (for CI).")
+@_out_option
+@_workers_option
+def reproduce(ids: tuple[str, ...], quick: bool, out: str, workers: int) -> int:
+    """Run the thesis scenarios ID..., or all of them.
+
+    Writes <out>/<id>.nc and <out>/<id>.png for each, and summary.json and report.html.
+    """
+    # Every id is checked before anything runs: a typo must not cost the scenarios before it.
+    scenarios = [registry.get(id_) for id_ in dict.fromkeys(ids)] if ids else registry.all_scenarios()
+    jobs = [(s, s.quick_config if quick else s.Config) for s in scenarios]
+    return _run_scenarios(jobs, _output_folder(out), workers, quick=quick)
+
+
+@cli.command()
+@click.argument("config_file", metavar="CONFIG.toml")
+@_out_option
+@_workers_option
+def run(config_file: str, out: str, workers: int) -> int:
+    """Run your own scenario from CONFIG.toml.
+
+    The file names `scenario = "<id>"` and sets that scenario's config fields (tables for nested
+    ones); it writes what `reproduce` writes.
+    """
+    data = load_toml(config_file)
+    id_ = data.pop("scenario", MISSING)
+    if not isinstance(id_, str):
+        known = ", ".join(s.id for s in registry.all_scenarios()) or "(none registered)"
+        raise ConfigError("scenario", id_, f"a scenario id, one of {known}")
+    scenario = registry.get(id_)
+    config = scenario.Config.from_dict(data)
+    return _run_scenarios([(scenario, lambda: config)], _output_folder(out), workers, quick=False)
+
+
+def _output_folder(out: str) -> Path:
+    path = Path(out)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ConfigError("--out", out, f"a folder that can be created ({error.strerror})") from None
+    return path
+
+
+def _run_scenarios(
+    jobs: list[tuple[Scenario, Callable[[], Config]]], out: Path, workers: int, *, quick: bool
+) -> int:
+    """Run each scenario, rewriting summary.json and report.html after each; return the exit status."""
+    import matplotlib
+
+    matplotlib.use("agg")  # a batch job draws to files, never to a window
+    entries: dict[str, dict[str, Any]] = {}
+    _write_reports(entries, out, quick)
+    with tqdm(jobs, desc="scenarios", unit="scenario", file=sys.stderr, disable=None) as bar:
+        for scenario, configure in bar:
+            bar.set_postfix_str(scenario.id)
+            entries[scenario.id] = _run_one(scenario, configure, out, workers)
+            _write_reports(entries, out, quick)
+            tqdm.write(_result_line(scenario.id, entries[scenario.id], out), file=sys.stdout)
+    failed = any(entry["status"] != "ok" for entry in entries.values())
+    return EXIT_FAILED if failed else 0
+
+
+def _run_one(
+    scenario: Scenario, configure: Callable[[], Config], out: Path, workers: int
+) -> dict[str, Any]:
+    """Run one scenario and write its files; any exception makes it a failed entry."""
+    from matplotlib import pyplot as plt
+
+    files = {suffix: out / f"{scenario.id}{suffix}" for suffix in (".nc", ".png", ".traceback.txt")}
+    for path in files.values():  # outputs of an earlier run must not pass for this one's
+        path.unlink(missing_ok=True)
+    start = time.perf_counter()
+    figure = None
+    try:
+        ds = scenario.run(configure(), workers=workers)
+        check_dataset(ds)
+        quantities = scenario.metrics(ds)
+        wrong = [name for name, q in quantities.items() if not isinstance(q, Quantity)]
+        if wrong:
+            raise TypeError(f"metrics must be Quantity objects; not so for {', '.join(wrong)}")
+        figure = scenario.plot(ds)
+        ds = ds.assign_attrs(scenario=scenario.id, title=scenario.title)
+        ds.to_netcdf(files[".nc"], engine="h5netcdf")
+        figure.savefig(files[".png"], dpi=120)
+    except Exception as error:
+        files[".traceback.txt"].write_text(traceback.format_exc(), encoding="utf-8")
+        message = f"{type(error).__name__}: {error}"
+        return scenario_entry(scenario.title, time.perf_counter() - start, error=message)
+    finally:
+        if figure is not None:
+            plt.close(figure)  # figures made through pyplot stay alive until closed
+    return scenario_entry(scenario.title, time.perf_counter() - start, quantities)
+
+
+def _write_reports(entries: dict[str, dict[str, Any]], out: Path, quick: bool) -> None:
+    summary = build_summary(entries, quick=quick)
+    write_summary(summary, out / "summary.json")
+    write_html(summary, out)
+
+
+def _result_line(id_: str, entry: dict[str, Any], out: Path) -> str:
+    if entry["status"] != "ok":
+        where = out / f"{id_}.traceback.txt"
+        return f"{id_}: failed after {entry['seconds']:.1f} s: {entry['error']} (traceback in {where})"
+    verdicts = [q["ok"] for q in entry["quantities"].values()]
+    held = sum(v is True for v in verdicts)
+    return f"{id_}: {held} of {len(verdicts)} quantities hold ({entry['seconds']:.1f} s)"
+
+
+def main() -> None:
+    """Entry point of the ``rigdyn`` console script."""
+    cli.main(prog_name="rigdyn")

@@ -1,0 +1,124 @@
+"""summary.json in the design's layout, and a self-contained report.html built from it."""
+
+from __future__ import annotations
+
+import base64
+import io
+import json
+import math
+import re
+from pathlib import Path
+
+import matplotlib.figure
+import pytest
+
+import rigdyn
+from rigdyn.report import (
+    build_summary,
+    quantity_entry,
+    render_html,
+    scenario_entry,
+    write_html,
+    write_summary,
+)
+from rigdyn.scenarios.base import Quantity
+
+PEAK = Quantity(thesis=0.545, reproduced=0.546, unit="Hz", tolerance=0.02)
+OFF = Quantity(thesis=1.0, reproduced=2.0, unit="m", tolerance=0.1)
+CLAIM = Quantity(thesis=None, reproduced=3.0, unit="1", tolerance=None, claim="period-3 <motion>", ok=True)
+
+
+def _summary() -> dict:
+    return build_summary(
+        {
+            "fig4.3": scenario_entry("Bit speed <spectrum>", 1.23456, {"bit_speed_peak_frequency_hz": PEAK}),
+            "fig5.1": scenario_entry("Orbit", 0.5, {"offset_m": OFF, "periodicity": CLAIM}),
+            "fig6.2": scenario_entry("Basins", 0.1, error="RuntimeError: diverged\n  at step 3"),
+        },
+        quick=True,
+    )
+
+
+def test_summary_has_exactly_the_design_layout() -> None:
+    summary = json.loads(json.dumps(_summary()))
+    assert summary["rigdyn_version"] == rigdyn.__version__ and summary["quick"] is True
+    assert list(summary["scenarios"]) == ["fig4.3", "fig5.1", "fig6.2"]
+    assert summary["scenarios"]["fig4.3"] == {
+        "title": "Bit speed <spectrum>",
+        "seconds": 1.235,
+        "status": "ok",
+        "quantities": {
+            "bit_speed_peak_frequency_hz": {
+                "thesis": 0.545, "reproduced": 0.546, "unit": "Hz", "tolerance": 0.02, "ok": True,
+            }
+        },
+    }
+
+
+def test_a_claim_has_null_thesis_and_its_statement() -> None:
+    assert quantity_entry(CLAIM) == {
+        "thesis": None, "reproduced": 3.0, "unit": "1", "tolerance": None, "ok": True,
+        "claim": "period-3 <motion>",
+    }
+
+
+def test_a_failed_scenario_has_status_error_line_and_no_quantities() -> None:
+    entry = _summary()["scenarios"]["fig6.2"]
+    assert entry == {
+        "title": "Basins", "seconds": 0.1, "status": "failed", "quantities": {},
+        "error": "RuntimeError: diverged at step 3",
+    }
+
+
+def test_write_summary_is_strict_json_and_leaves_no_partial_file(tmp_path: Path) -> None:
+    nan = Quantity(thesis=1.0, reproduced=math.nan, unit="m", tolerance=0.1)
+    summary = build_summary({"a": scenario_entry("A", 1.0, {"x": nan})}, quick=False)
+    path = write_summary(summary, tmp_path / "summary.json")
+    text = path.read_text(encoding="utf-8")
+    assert "NaN" not in text
+    assert json.loads(text)["scenarios"]["a"]["quantities"]["x"] == {
+        "thesis": 1.0, "reproduced": None, "unit": "m", "tolerance": 0.1, "ok": False,
+    }
+    assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
+
+
+def _png() -> bytes:
+    figure = matplotlib.figure.Figure(figsize=(1, 1))
+    figure.add_subplot().plot([0, 1], [1, 0])
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png")
+    return buffer.getvalue()
+
+
+def test_html_is_self_contained_and_marks_each_verdict() -> None:
+    png = _png()
+    page = render_html(_summary(), {"fig4.3": png})
+    assert page.startswith("<!DOCTYPE html>")
+    # No external asset: no links, scripts or remote images.
+    assert not re.search(r"<link|<script|src=\"(?!data:)|https?://", page)
+    embedded = re.findall(r'src="data:image/png;base64,([^"]+)"', page)
+    assert [base64.b64decode(e) for e in embedded] == [png]
+    assert '<tr class="ok"><td>bit_speed_peak_frequency_hz</td>' in page
+    assert '<tr class="bad"><td>offset_m</td>' in page
+    assert "not ok" in page
+    assert "period-3 &lt;motion&gt;" in page and "<motion>" not in page  # text is escaped
+    assert "failed: RuntimeError: diverged at step 3" in page
+    assert "<td>1.2</td>" in page.replace(' class="num"', "")  # run time in the overview
+
+
+def test_write_html_embeds_the_pngs_beside_it(tmp_path: Path) -> None:
+    png = _png()
+    (tmp_path / "fig4.3.png").write_bytes(png)
+    (tmp_path / "fig6.2.png").write_bytes(b"stale figure of a failed run")
+    path = write_html(_summary(), tmp_path)
+    assert path == tmp_path / "report.html"
+    page = path.read_text(encoding="utf-8")
+    assert base64.b64encode(png).decode() in page
+    assert base64.b64encode(b"stale figure of a failed run").decode() not in page
+    assert not (tmp_path / "report.html.partial").exists()
+
+
+@pytest.mark.parametrize("quick", [True, False])
+def test_html_says_which_sizes_were_run(quick: bool) -> None:
+    page = render_html(build_summary({}, quick=quick), {})
+    assert ("quick (reduced sizes)" in page) is quick
