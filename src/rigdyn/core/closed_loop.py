@@ -1,0 +1,263 @@
+"""Closed loops: plant + controller (with internal states) + actuator + sensor, as one System.
+
+The composed system is an ordinary :class:`~rigdyn.core.system.System`, so both integrators run it.
+Its arrays put the plant first and the controller after it::
+
+    x = [plant states | controller states]
+    z = [plant discrete | controller discrete | held command | actuator noise]
+    p = [plant params | controller params]
+
+so the plant's own kernels (which index from 0) run unchanged on the composed arrays. A controller's
+kernels see only their own slices, with the signatures
+
+==============================================  ===============================================
+``command(t, y, yd, xc, zc, pc, out)``           the commanded plant inputs from the plant state
+                                                 ``y`` (as measured), its delayed copies ``yd``
+                                                 and the controller's states
+``derivative(t, y, xc, pc, dxc)``                the controller's continuous states
+``condition(t, y, xc, zc, pc)``, ``reset(...)``  the controller's guards (switch-on, latches)
+``lags(t, y, xc, zc, pc, out)``                  lags [s] of the controller's delays
+==============================================  ===============================================
+
+The actuator delays the command by ``delay`` seconds (the command is evaluated on the delayed
+state, at the delayed time, so a controller switched on at t0 acts from t0 + delay), clips it to
+[floor, ceiling] and adds noise; the sensor quantises the measured state and adds noise. A
+controller with ``sample_period > 0`` is a zero-order hold: the command is computed every sample
+and held in between (noise is drawn at samples only, from the member's random key).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from rigdyn.core.random import uniform
+from rigdyn.core.system import Delay, Guard, Kernel, Mode, Params, System, Variable
+from rigdyn.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class Actuator(Params):
+    """What stands between the command and the plant input (same for every input)."""
+
+    delay: float = 0.0  # transport delay of the command [s]
+    floor: float = -math.inf  # lowest input the actuator can apply [input unit]
+    ceiling: float = math.inf  # highest input the actuator can apply [input unit]
+    noise: float = 0.0  # half-width of uniform noise added to the command at each sample [input unit]
+
+
+@dataclass(frozen=True)
+class Sensor(Params):
+    """How the controller sees the plant state (same for every state)."""
+
+    resolution: float = 0.0  # quantisation step of the measured state (0: exact) [state unit]
+    noise: float = 0.0  # half-width of uniform noise on each measured state at each sample [state unit]
+
+
+@dataclass(frozen=True)
+class Controller:
+    """A control law with optional internal states, guards and delayed measurements.
+
+    Parameters
+    ----------
+    name : str
+        Short name ("sliding_mode", "tdf").
+    params : Params
+        The controller's parameters (SI).
+    command : Kernel
+        ``command(t, y, yd, xc, zc, pc, out)``: writes one value per plant input.
+    states, derivative : tuple of Variable, Kernel or None
+        Internal continuous states (integrals) and ``derivative(t, y, xc, pc, dxc)``.
+    discrete : tuple of Variable
+        Internal discrete states (latched values, flags), changed by the guards' resets.
+    guards : tuple of Guard
+        Guards whose kernels take ``(t, y, xc, zc, pc)``; resets change ``xc`` and ``zc``.
+    delays, lags, max_lag : tuple of Delay, Kernel or None, float
+        Delayed plant states the command reads through ``yd`` (index into the plant state).
+    sample_period : float
+        > 0: the command is a zero-order hold updated every ``sample_period`` seconds.
+    initial : tuple of float
+        Initial values of ``states`` (default zeros).
+    """
+
+    name: str
+    params: Params
+    command: Kernel
+    states: tuple[Variable, ...] = ()
+    derivative: Kernel | None = None
+    discrete: tuple[Variable, ...] = ()
+    guards: tuple[Guard, ...] = ()
+    delays: tuple[Delay, ...] = ()
+    lags: Kernel | None = None
+    max_lag: float = 0.0
+    sample_period: float = 0.0
+    initial: tuple[float, ...] = ()
+
+
+@dataclass(frozen=True)
+class ClosedLoopParams(Params):
+    """The parameters of a closed loop: the plant's, the controller's, the actuator's, the sensor's."""
+
+    plant: Params
+    controller: Params
+    actuator: Actuator
+    sensor: Sensor
+
+    def to_array(self) -> np.ndarray:
+        # actuator and sensor settings are compiled into the loop; the kernels read plant + controller
+        return np.concatenate([self.plant.to_array(), self.controller.to_array()])
+
+    def as_dict(self) -> dict:
+        return {f.name: getattr(self, f.name).as_dict() for f in dataclasses.fields(self)}
+
+
+@numba.njit(inline="always")
+def _no_derivative(t, y, xc, pc, dxc):
+    pass
+
+
+@numba.njit(inline="always")
+def _no_lags(t, y, xc, zc, pc, out):
+    pass
+
+
+def _with_controller_states(rhs, derivative, n_p, pc0):
+    @numba.njit(inline="always")
+    def mode_rhs(t, x, u, p, dx):
+        rhs(t, x, u, p, dx)
+        derivative(t, x[:n_p], x[n_p:], p[pc0:], dx[n_p:])
+
+    return mode_rhs
+
+
+def _controller_guard(g: Guard, n_p, zc0, zc1, pc0) -> Guard:
+    condition = g.condition
+
+    @numba.njit(inline="always")
+    def composed_condition(t, x, u, z, p):
+        return condition(t, x[:n_p], x[n_p:], z[zc0:zc1], p[pc0:])
+
+    reset = None
+    if g.reset is not None:
+        inner = g.reset
+
+        @numba.njit(inline="always")
+        def reset(t, x, u, z, p):
+            inner(t, x[:n_p], x[n_p:], z[zc0:zc1], p[pc0:])
+
+    return dataclasses.replace(g, condition=composed_condition, reset=reset, active_in=None, target=None)
+
+
+def closed_loop(plant: System, controller: Controller, actuator: Actuator = Actuator(),
+                sensor: Sensor = Sensor()) -> System:
+    """Compose plant, controller, actuator and sensor into one System (layout: module docstring)."""
+    if plant.input_law is not None or plant.sample is not None or plant.delays:
+        raise ConfigError("plant", plant.name, "a plant whose inputs come only from the controller")
+    if actuator.delay > 0 and controller.sample_period > 0:
+        raise ConfigError("actuator.delay", actuator.delay, "0 with a sampled (zero-order hold) controller")
+    if actuator.delay < 0 or sensor.resolution < 0 or sensor.noise < 0 or actuator.noise < 0:
+        raise ConfigError("actuator/sensor", (actuator, sensor), "delay, resolution and noise >= 0")
+    if (sensor.noise > 0 or actuator.noise > 0 or sensor.resolution > 0) and controller.sample_period <= 0:
+        raise ConfigError("sensor/actuator noise and resolution", (sensor, actuator),
+                          "0 unless the controller is sampled (a digital sensor samples)")
+    n_p, n_c = plant.n_states, len(controller.states)
+    n_u = len(plant.inputs)
+    pc0 = len(plant.params.to_array())
+    zc0 = len(plant.discrete)
+    zc1 = zc0 + len(controller.discrete)
+    zh = zc1  # held command, then actuator noise
+    n_cd = len(controller.delays)
+    delay, floor, ceiling = actuator.delay, actuator.floor, actuator.ceiling
+    a_noise, s_noise, resolution = actuator.noise, sensor.noise, sensor.resolution
+    command, c_lags = controller.command, controller.lags or _no_lags
+    sampled = controller.sample_period > 0
+
+    @numba.njit(inline="always")
+    def measure(t, y, key, k, out):
+        for i in range(y.shape[0]):
+            v = y[i]
+            if s_noise > 0.0:
+                v += s_noise * (2.0 * uniform(key, 1000 + i, k) - 1.0)
+            if resolution > 0.0:
+                v = resolution * math.floor(v / resolution + 0.5)
+            out[i] = v
+
+    @numba.njit(inline="always")
+    def clip(v):
+        return min(max(v, floor), ceiling)
+
+    @numba.njit
+    def inputs(t, x, xd, z, p, u):
+        if sampled:
+            for i in range(n_u):
+                u[i] = clip(z[zh + i] + z[zh + n_u + i])
+            return
+        if delay > 0.0:  # the command as it was one delay ago: evaluated on the delayed state
+            xs = xd[n_cd:]
+            command(t - delay, xs[:n_p], xd[:n_cd], xs[n_p:], z[zc0:zc1], p[pc0:], u)
+        else:
+            command(t, x[:n_p], xd[:n_cd], x[n_p:], z[zc0:zc1], p[pc0:], u)
+        for i in range(n_u):
+            u[i] = clip(u[i])
+
+    @numba.njit
+    def sample(k, t, x, xd, z, p, key):
+        y = np.empty(n_p)
+        measure(t, x[:n_p], key, k, y)
+        command(t, y, xd[:n_cd], x[n_p:], z[zc0:zc1], p[pc0:], z[zh:zh + n_u])
+        for i in range(n_u):
+            z[zh + n_u + i] = a_noise * (2.0 * uniform(key, 2000 + i, k) - 1.0) if a_noise > 0.0 else 0.0
+
+    n_x = n_p + n_c
+    delays = tuple(Delay(d.state, d.lag, d.name) for d in controller.delays)
+    if delay > 0:
+        delays += tuple(Delay(i, delay, f"actuator:{i}") for i in range(n_x))
+    variable = any(d.lag is None for d in controller.delays)
+
+    @numba.njit
+    def lags(t, x, z, p, out):
+        c_lags(t, x[:n_p], x[n_p:], z[zc0:zc1], p[pc0:], out)
+        for i in range(n_cd, out.shape[0]):
+            out[i] = delay
+
+    derivative = controller.derivative or _no_derivative
+    modes = tuple(Mode(m.name, _with_controller_states(m.rhs, derivative, n_p, pc0)) for m in plant.modes)
+    guards = plant.guards + tuple(_controller_guard(g, n_p, zc0, zc1, pc0) for g in controller.guards)
+    held = tuple(Variable(f"command_{v.name}", v.unit, f"held command: {v.long_name or v.name}") for v in plant.inputs)
+    noise = tuple(Variable(f"actuator_noise_{v.name}", v.unit, "actuator noise") for v in plant.inputs)
+    history = plant.history
+    if history is not None:
+        plant_history = history
+
+        @numba.njit
+        def history(t, t0, x0, p, out):
+            plant_history(t, t0, x0, p, out)
+            out[n_p:] = x0[n_p:]
+
+    return System(
+        name=f"{plant.name}+{controller.name}",
+        states=plant.states + controller.states,
+        params=ClosedLoopParams(plant.params, controller.params, actuator, sensor),
+        modes=modes,
+        guards=guards,
+        inputs=plant.inputs,
+        discrete=plant.discrete + controller.discrete + (held + noise if sampled else ()),
+        input_law=inputs,
+        sample=sample if sampled else None,
+        sample_period=controller.sample_period,
+        delays=delays,
+        lags=lags if variable else None,
+        max_lag=max(controller.max_lag, delay, *(d.lag or 0.0 for d in controller.delays)),
+        history=history,
+    )
+
+
+def initial_state(plant_state, controller: Controller) -> np.ndarray:
+    """The composed initial state: the plant's, then the controller's initial values (default 0)."""
+    xc = np.zeros(len(controller.states))
+    xc[: len(controller.initial)] = controller.initial
+    return np.concatenate([np.asarray(plant_state, dtype=np.float64), xc])
