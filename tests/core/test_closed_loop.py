@@ -127,3 +127,27 @@ def test_sensor_noise_is_seeded_and_bounded():
 def test_noise_without_sampling_is_refused():
     with pytest.raises(ConfigError, match="sampled"):
         closed_loop(integrator(), Controller("p", GainParams(), proportional), sensor=Sensor(noise=0.1))
+
+
+@numba.njit
+def after_five(t, y, xc, zc, pc):
+    return t - 5.0
+
+
+@numba.njit
+def restart_integral(t, y, xc, zc, pc):
+    xc[0] = 0.0
+    zc[0] += 1.0
+
+
+def test_controller_guard_restarts_its_state():
+    """A timed guard of the controller (switch-on) resets its integral and counts in its discrete state."""
+    from rigdyn.core.system import Guard
+
+    controller = pi_controller(guards=(Guard("switch_on", after_five, +1, restart_integral),),
+                               discrete=(Variable("switch_ons", "1"),))
+    loop = closed_loop(motor(), controller)
+    sol = solve(loop, initial_state([0.0], controller), (0.0, 10.0), save_at=[10.0], rtol=1e-11, atol=1e-12)
+    assert np.allclose(sol.event_t, [5.0], atol=1e-12)
+    assert sol.event_x_after[0, 1] == 0.0 and sol.event_x_before[0, 1] > 0.0
+    assert sol.z[0] == 1.0

@@ -17,6 +17,9 @@ kernels see only their own slices, with the signatures
 ``derivative(t, y, xc, pc, dxc)``                the controller's continuous states
 ``condition(t, y, xc, zc, pc)``, ``reset(...)``  the controller's guards (switch-on, latches)
 ``lags(t, y, xc, zc, pc, out)``                  lags [s] of the controller's delays
+``draw(k, t, key, zc, pc)``                      at sample ``k``, before the command: refresh
+                                                 random discrete states (disturbances) with
+                                                 ``core.random.uniform(key, stream, k)``
 ==============================================  ===============================================
 
 The actuator delays the command by ``delay`` seconds (the command is evaluated on the delayed
@@ -80,6 +83,8 @@ class Controller:
         Delayed plant states the command reads through ``yd`` (index into the plant state).
     sample_period : float
         > 0: the command is a zero-order hold updated every ``sample_period`` seconds.
+    draw : Kernel or None
+        Random refresh of discrete states at each sample (sampled controllers only).
     initial : tuple of float
         Initial values of ``states`` (default zeros).
     """
@@ -95,6 +100,7 @@ class Controller:
     lags: Kernel | None = None
     max_lag: float = 0.0
     sample_period: float = 0.0
+    draw: Kernel | None = None
     initial: tuple[float, ...] = ()
 
 
@@ -122,6 +128,11 @@ def _no_derivative(t, y, xc, pc, dxc):
 
 @numba.njit(inline="always")
 def _no_lags(t, y, xc, zc, pc, out):
+    pass
+
+
+@numba.njit(inline="always")
+def _no_draw(k, t, key, zc, pc):
     pass
 
 
@@ -159,6 +170,8 @@ def closed_loop(plant: System, controller: Controller, actuator: Actuator = Actu
         raise ConfigError("plant", plant.name, "a plant whose inputs come only from the controller")
     if actuator.delay > 0 and controller.sample_period > 0:
         raise ConfigError("actuator.delay", actuator.delay, "0 with a sampled (zero-order hold) controller")
+    if controller.draw is not None and controller.sample_period <= 0:
+        raise ConfigError(f"{controller.name}.draw", "a kernel", "None unless the controller is sampled")
     if actuator.delay < 0 or sensor.resolution < 0 or sensor.noise < 0 or actuator.noise < 0:
         raise ConfigError("actuator/sensor", (actuator, sensor), "delay, resolution and noise >= 0")
     if (sensor.noise > 0 or actuator.noise > 0 or sensor.resolution > 0) and controller.sample_period <= 0:
@@ -173,7 +186,7 @@ def closed_loop(plant: System, controller: Controller, actuator: Actuator = Actu
     n_cd = len(controller.delays)
     delay, floor, ceiling = actuator.delay, actuator.floor, actuator.ceiling
     a_noise, s_noise, resolution = actuator.noise, sensor.noise, sensor.resolution
-    command, c_lags = controller.command, controller.lags or _no_lags
+    command, c_lags, draw = controller.command, controller.lags or _no_lags, controller.draw or _no_draw
     sampled = controller.sample_period > 0
 
     @numba.njit(inline="always")
@@ -208,6 +221,7 @@ def closed_loop(plant: System, controller: Controller, actuator: Actuator = Actu
     def sample(k, t, x, xd, z, p, key):
         y = np.empty(n_p)
         measure(t, x[:n_p], key, k, y)
+        draw(k, t, key, z[zc0:zc1], p[pc0:])
         command(t, y, xd[:n_cd], x[n_p:], z[zc0:zc1], p[pc0:], z[zh:zh + n_u])
         for i in range(n_u):
             z[zh + n_u + i] = a_noise * (2.0 * uniform(key, 2000 + i, k) - 1.0) if a_noise > 0.0 else 0.0

@@ -146,7 +146,7 @@ class EnsembleResult:
                 "n_events": xr.Variable(("member",), self.n_events, {"units": "1", "long_name": "located events"}),
             },
             coords={"time": ("time", self.t, {"units": "s", "long_name": "time"}),
-                    "member": ("member", np.arange(self.x.shape[1]), {"long_name": "member index"})},
+                    "member": ("member", np.arange(self.x.shape[1]), {"units": "1", "long_name": "member index"})},
         )
         ds.attrs |= _provenance(self.system, self.seed) | {"t_final": self.t_final}
         return ds
