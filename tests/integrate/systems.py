@@ -146,3 +146,19 @@ def exp_delay_equation() -> System:
     return System("exp_delay", (Variable("y", "1"),), ExpDelayParams(), (Mode("run", exp_delay_rhs),),
                   inputs=(Variable("delayed", "1"),), input_law=exp_delay_inputs, delays=(Delay(0, lag=1.0),),
                   history=exp_history)
+
+
+@numba.njit
+def near_miss(t, x, u, z, p):
+    return (x[0] - 0.5) ** 2 - 1e-4
+
+
+@numba.njit
+def at_half(t, x, u, z, p):
+    return x[0] - 0.5
+
+
+def clock_guards() -> System:
+    """A guard that dips below zero for 0.02 s inside one step, and one with an identity reset."""
+    return System("clock_guards", (Variable("clock", "s"),), OscillatorParams(), (Mode("run", clock),),
+                  guards=(Guard("dip", near_miss, 0), Guard("half", at_half, 0)))

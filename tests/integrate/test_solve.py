@@ -8,7 +8,7 @@ from rigdyn.errors import ConfigError, Status
 from rigdyn.examples.driven_pendulum import driven_pendulum
 from rigdyn.integrate.solve import solve
 from systems import (BallParams, ball_impact_times, bouncing_ball, delay_equation, delay_solution,
-                     exp_delay_equation, oscillator, two_guards)
+                     clock_guards, exp_delay_equation, oscillator, two_guards)
 
 
 def test_fifth_order_convergence():
@@ -65,6 +65,14 @@ def test_two_guards_in_one_step_fire_in_time_order():
     sol = solve(two_guards(), [0.0], (0.0, 1.0), first_step=1.0, max_step=1.0)
     assert list(sol.event_guard) == [1, 0]  # "early" (t = 0.3) before "late" (x = 0.31)
     assert np.allclose(sol.event_t, [0.3, 0.31], atol=1e-12)
+
+
+def test_guard_dipping_inside_one_step_is_found_and_none_refires():
+    """Step 1 s: the dip (0.49 to 0.51) is seen from the dense output; the guard at 0.5 fires once
+    although its reset leaves the state on the surface."""
+    sol = solve(clock_guards(), [0.0], (0.0, 1.0), first_step=1.0, max_step=1.0)
+    assert list(sol.event_guard) == [0, 1, 0]
+    assert np.allclose(sol.event_t, [0.49, 0.5, 0.51], atol=1e-12)
 
 
 def test_delay_equation_matches_method_of_steps():
