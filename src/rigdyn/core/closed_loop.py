@@ -38,8 +38,9 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from rigdyn.core.codegen import compile_module
 from rigdyn.core.random import uniform
-from rigdyn.core.system import Delay, Guard, Kernel, Mode, Params, System, Variable
+from rigdyn.core.system import Delay, Guard, Kernel, Mode, Params, System, Variable, constant_history
 from rigdyn.errors import ConfigError
 
 
@@ -121,46 +122,100 @@ class ClosedLoopParams(Params):
         return {f.name: getattr(self, f.name).as_dict() for f in dataclasses.fields(self)}
 
 
-@numba.njit(inline="always")
-def _no_derivative(t, y, xc, pc, dxc):
+@numba.njit(cache=True, inline="always")
+def no_derivative(t, y, xc, pc, dxc):
     pass
 
 
-@numba.njit(inline="always")
-def _no_lags(t, y, xc, zc, pc, out):
+@numba.njit(cache=True, inline="always")
+def no_lags(t, y, xc, zc, pc, out):
     pass
 
 
-@numba.njit(inline="always")
-def _no_draw(k, t, key, zc, pc):
+@numba.njit(cache=True, inline="always")
+def no_draw(k, t, key, zc, pc):
     pass
 
 
-def _with_controller_states(rhs, derivative, n_p, pc0):
-    @numba.njit(inline="always")
-    def mode_rhs(t, x, u, p, dx):
-        rhs(t, x, u, p, dx)
-        derivative(t, x[:n_p], x[n_p:], p[pc0:], dx[n_p:])
+# The composed kernels, generated once per loop structure (see rigdyn.core.codegen) with the
+# sizes and actuator/sensor settings as constants. Plant kernels index from 0 and run on the composed
+# arrays as they are; controller kernels get their slices.
+LOOP_SOURCE = """
+@inline
+def measure(t, y, key, k, out):
+    for i in range(y.shape[0]):
+        v = y[i]
+        if s_noise > 0.0:
+            v += s_noise * (2.0 * uniform(key, 1000 + i, k) - 1.0)
+        if resolution > 0.0:
+            v = resolution * math.floor(v / resolution + 0.5)
+        out[i] = v
 
-    return mode_rhs
+
+@inline
+def clip(v):
+    return min(max(v, floor), ceiling)
 
 
-def _controller_guard(g: Guard, n_p, zc0, zc1, pc0) -> Guard:
-    condition = g.condition
+@jit
+def inputs(t, x, xd, z, p, u):
+    if sampled:
+        for i in range(n_u):
+            u[i] = clip(z[zh + i] + z[zh + n_u + i])
+        return
+    if delay > 0.0:  # the command as it was one delay ago: evaluated on the delayed state
+        xs = xd[n_cd:]
+        command(t - delay, xs[:n_p], xd[:n_cd], xs[n_p:], z[zc0:zc1], p[pc0:], u)
+    else:
+        command(t, x[:n_p], xd[:n_cd], x[n_p:], z[zc0:zc1], p[pc0:], u)
+    for i in range(n_u):
+        u[i] = clip(u[i])
 
-    @numba.njit(inline="always")
-    def composed_condition(t, x, u, z, p):
-        return condition(t, x[:n_p], x[n_p:], z[zc0:zc1], p[pc0:])
 
-    reset = None
-    if g.reset is not None:
-        inner = g.reset
+@jit
+def sample(k, t, x, xd, z, p, key):
+    y = np.empty(n_p)
+    measure(t, x[:n_p], key, k, y)
+    draw(k, t, key, z[zc0:zc1], p[pc0:])
+    command(t, y, xd[:n_cd], x[n_p:], z[zc0:zc1], p[pc0:], z[zh:zh + n_u])
+    for i in range(n_u):
+        z[zh + n_u + i] = a_noise * (2.0 * uniform(key, 2000 + i, k) - 1.0) if a_noise > 0.0 else 0.0
 
-        @numba.njit(inline="always")
-        def reset(t, x, u, z, p):
-            inner(t, x[:n_p], x[n_p:], z[zc0:zc1], p[pc0:])
 
-    return dataclasses.replace(g, condition=composed_condition, reset=reset, active_in=None, target=None)
+@jit
+def lags(t, x, z, p, out):
+    controller_lags(t, x[:n_p], x[n_p:], z[zc0:zc1], p[pc0:], out)
+    for i in range(n_cd, out.shape[0]):
+        out[i] = delay
+
+
+@jit
+def history(t, t0, x0, p, out):
+    plant_history(t, t0, x0, p, out)
+    out[n_p:] = x0[n_p:]
+"""
+
+MODE_SOURCE = """
+
+@inline
+def rhs{i}(t, x, u, p, dx):
+    plant_rhs{i}(t, x, u, p, dx)
+    derivative(t, x[:n_p], x[n_p:], p[pc0:], dx[n_p:])
+"""
+
+GUARD_SOURCE = """
+
+@inline
+def condition{k}(t, x, u, z, p):
+    return controller_condition{k}(t, x[:n_p], x[n_p:], z[zc0:zc1], p[pc0:])
+"""
+
+RESET_SOURCE = """
+
+@inline
+def reset{k}(t, x, u, z, p):
+    controller_reset{k}(t, x[:n_p], x[n_p:], z[zc0:zc1], p[pc0:])
+"""
 
 
 def closed_loop(plant: System, controller: Controller, actuator: Actuator = Actuator(),
@@ -177,81 +232,44 @@ def closed_loop(plant: System, controller: Controller, actuator: Actuator = Actu
     if (sensor.noise > 0 or actuator.noise > 0 or sensor.resolution > 0) and controller.sample_period <= 0:
         raise ConfigError("sensor/actuator noise and resolution", (sensor, actuator),
                           "0 unless the controller is sampled (a digital sensor samples)")
-    n_p, n_c = plant.n_states, len(controller.states)
-    n_u = len(plant.inputs)
-    pc0 = len(plant.params.to_array())
+    n_p, n_c, n_u = plant.n_states, len(controller.states), len(plant.inputs)
+    sampled = controller.sample_period > 0
     zc0 = len(plant.discrete)
     zc1 = zc0 + len(controller.discrete)
-    zh = zc1  # held command, then actuator noise
-    n_cd = len(controller.delays)
-    delay, floor, ceiling = actuator.delay, actuator.floor, actuator.ceiling
-    a_noise, s_noise, resolution = actuator.noise, sensor.noise, sensor.resolution
-    command, c_lags, draw = controller.command, controller.lags or _no_lags, controller.draw or _no_draw
-    sampled = controller.sample_period > 0
-
-    @numba.njit(inline="always")
-    def measure(t, y, key, k, out):
-        for i in range(y.shape[0]):
-            v = y[i]
-            if s_noise > 0.0:
-                v += s_noise * (2.0 * uniform(key, 1000 + i, k) - 1.0)
-            if resolution > 0.0:
-                v = resolution * math.floor(v / resolution + 0.5)
-            out[i] = v
-
-    @numba.njit(inline="always")
-    def clip(v):
-        return min(max(v, floor), ceiling)
-
-    @numba.njit
-    def inputs(t, x, xd, z, p, u):
-        if sampled:
-            for i in range(n_u):
-                u[i] = clip(z[zh + i] + z[zh + n_u + i])
-            return
-        if delay > 0.0:  # the command as it was one delay ago: evaluated on the delayed state
-            xs = xd[n_cd:]
-            command(t - delay, xs[:n_p], xd[:n_cd], xs[n_p:], z[zc0:zc1], p[pc0:], u)
-        else:
-            command(t, x[:n_p], xd[:n_cd], x[n_p:], z[zc0:zc1], p[pc0:], u)
-        for i in range(n_u):
-            u[i] = clip(u[i])
-
-    @numba.njit
-    def sample(k, t, x, xd, z, p, key):
-        y = np.empty(n_p)
-        measure(t, x[:n_p], key, k, y)
-        draw(k, t, key, z[zc0:zc1], p[pc0:])
-        command(t, y, xd[:n_cd], x[n_p:], z[zc0:zc1], p[pc0:], z[zh:zh + n_u])
-        for i in range(n_u):
-            z[zh + n_u + i] = a_noise * (2.0 * uniform(key, 2000 + i, k) - 1.0) if a_noise > 0.0 else 0.0
-
     n_x = n_p + n_c
+    constants = {
+        "n_p": n_p, "n_u": n_u, "pc0": len(plant.params.to_array()), "zc0": zc0, "zc1": zc1, "zh": zc1,
+        "n_cd": len(controller.delays), "sampled": sampled, "delay": float(actuator.delay),
+        "floor": float(actuator.floor), "ceiling": float(actuator.ceiling), "a_noise": float(actuator.noise),
+        "s_noise": float(sensor.noise), "resolution": float(sensor.resolution),
+    }
+    kernels = {
+        "uniform": uniform, "command": controller.command, "derivative": controller.derivative or no_derivative,
+        "controller_lags": controller.lags or no_lags, "draw": controller.draw or no_draw,
+        "plant_history": plant.history or constant_history,
+    }
+    source = LOOP_SOURCE
+    for i, m in enumerate(plant.modes):
+        kernels[f"plant_rhs{i}"] = m.rhs
+        source += MODE_SOURCE.format(i=i)
+    for k, g in enumerate(controller.guards):
+        kernels[f"controller_condition{k}"] = g.condition
+        source += GUARD_SOURCE.format(k=k)
+        if g.reset is not None:
+            kernels[f"controller_reset{k}"] = g.reset
+            source += RESET_SOURCE.format(k=k)
+    module = compile_module("loop", source, kernels, constants)
+
+    modes = tuple(Mode(m.name, getattr(module, f"rhs{i}")) for i, m in enumerate(plant.modes))
+    guards = plant.guards + tuple(
+        dataclasses.replace(g, condition=getattr(module, f"condition{k}"), active_in=None, target=None,
+                            reset=getattr(module, f"reset{k}") if g.reset is not None else None)
+        for k, g in enumerate(controller.guards))
     delays = tuple(Delay(d.state, d.lag, d.name) for d in controller.delays)
-    if delay > 0:
-        delays += tuple(Delay(i, delay, f"actuator:{i}") for i in range(n_x))
-    variable = any(d.lag is None for d in controller.delays)
-
-    @numba.njit
-    def lags(t, x, z, p, out):
-        c_lags(t, x[:n_p], x[n_p:], z[zc0:zc1], p[pc0:], out)
-        for i in range(n_cd, out.shape[0]):
-            out[i] = delay
-
-    derivative = controller.derivative or _no_derivative
-    modes = tuple(Mode(m.name, _with_controller_states(m.rhs, derivative, n_p, pc0)) for m in plant.modes)
-    guards = plant.guards + tuple(_controller_guard(g, n_p, zc0, zc1, pc0) for g in controller.guards)
+    if actuator.delay > 0:
+        delays += tuple(Delay(i, actuator.delay, f"actuator:{i}") for i in range(n_x))
     held = tuple(Variable(f"command_{v.name}", v.unit, f"held command: {v.long_name or v.name}") for v in plant.inputs)
     noise = tuple(Variable(f"actuator_noise_{v.name}", v.unit, "actuator noise") for v in plant.inputs)
-    history = plant.history
-    if history is not None:
-        plant_history = history
-
-        @numba.njit
-        def history(t, t0, x0, p, out):
-            plant_history(t, t0, x0, p, out)
-            out[n_p:] = x0[n_p:]
-
     return System(
         name=f"{plant.name}+{controller.name}",
         states=plant.states + controller.states,
@@ -260,13 +278,13 @@ def closed_loop(plant: System, controller: Controller, actuator: Actuator = Actu
         guards=guards,
         inputs=plant.inputs,
         discrete=plant.discrete + controller.discrete + (held + noise if sampled else ()),
-        input_law=inputs,
-        sample=sample if sampled else None,
+        input_law=module.inputs,
+        sample=module.sample if sampled else None,
         sample_period=controller.sample_period,
         delays=delays,
-        lags=lags if variable else None,
-        max_lag=max(controller.max_lag, delay, *(d.lag or 0.0 for d in controller.delays)),
-        history=history,
+        lags=module.lags if any(d.lag is None for d in controller.delays) else None,
+        max_lag=max(controller.max_lag, actuator.delay, *(d.lag or 0.0 for d in controller.delays)),
+        history=module.history if plant.history is not None else None,
     )
 
 

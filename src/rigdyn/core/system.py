@@ -27,11 +27,33 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, Callable
 
+import numba
 import numpy as np
 
 from rigdyn.errors import ConfigError
 
 Kernel = Callable[..., Any]  # a numba-compiled function (CPUDispatcher)
+
+
+# Defaults of the optional kernels of a System.
+@numba.njit(cache=True, inline="always")
+def no_inputs(t, x, xd, z, p, u):
+    pass
+
+
+@numba.njit(cache=True, inline="always")
+def no_sample(k, t, x, xd, z, p, key):
+    pass
+
+
+@numba.njit(cache=True, inline="always")
+def no_lags(t, x, z, p, out):
+    pass
+
+
+@numba.njit(cache=True, inline="always")
+def constant_history(t, t0, x0, p, out):
+    out[:] = x0
 
 
 @dataclass(frozen=True)

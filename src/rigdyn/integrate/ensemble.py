@@ -16,26 +16,7 @@ from rigdyn.core.random import member_keys
 from rigdyn.core.system import System
 from rigdyn.errors import ConfigError, Status
 from rigdyn.integrate.assemble import compiled
-from rigdyn.integrate.fixed_step import make_member_kernel
 from rigdyn.integrate.solution import EnsembleResult
-
-
-def _build_ensemble(assembled):
-    member = make_member_kernel(assembled)
-
-    @numba.njit(parallel=True)
-    def run(X, Z, M, P, keys, t0, h, n_steps, save_every, sample_every, max_lag, max_rate, chunk,
-            out_x, out_mode, status, n_events):
-        n = X.shape[0]
-        shared = P.shape[0] == 1
-        for c in numba.prange((n + chunk - 1) // chunk):
-            for j in range(c * chunk, min(n, (c + 1) * chunk)):
-                pj = P[0] if shared else P[j]
-                st, ne, m = member(X[j], Z[j], M[j], pj, keys[j], t0, h, n_steps, save_every,
-                                   sample_every, max_lag, max_rate, out_x, out_mode, j)
-                status[j], n_events[j], M[j] = st, ne, m
-
-    return run
 
 
 def _as_rows(name: str, values, n: int, width: int) -> np.ndarray:
@@ -125,7 +106,7 @@ def simulate_ensemble(
     out_mode = np.full((n_save, n), -1, dtype=np.int64)
     status = np.zeros(n, dtype=np.int64)
     n_events = np.zeros(n, dtype=np.int64)
-    run = compiled(system, "ensemble", _build_ensemble)
+    run = compiled(system, "fixed_step").run_ensemble
     previous = numba.get_num_threads()
     numba.set_num_threads(workers or numba.config.NUMBA_NUM_THREADS)
     try:

@@ -1,0 +1,1 @@
+"""Source templates of the compiled integrators, completed per system by ``rigdyn.core.codegen``."""

@@ -1,0 +1,310 @@
+"""Compiled event-accurate integrator: Dormand-Prince 5(4) with its 4th-order dense output.
+
+Step-size control follows Hairer, Norsett & Wanner (1993), II.4, with the same error norm as scipy's
+``RK45`` (scipy is the independent cross-check in the tests). After each accepted step every active
+guard is evaluated at the step end and at three interior points of the dense output, so a guard that
+only touches zero inside a step is still seen; the earliest crossing (in its declared direction) is
+located by the Illinois method on the dense output to ``event_tol`` seconds, the reset is applied and
+the integration restarts from the crossing. A guard that has just fired is disarmed until it moves
+away from zero (no re-firing at the point of the reset), and more than ``EVENT_WINDOW`` events within
+``EVENT_WINDOW / max_event_rate`` seconds end the run with status ``EVENT_CAP``.
+
+Delays read a history of accepted steps (their dense-output polynomials); steps land on the
+breaking points t0 + k lag of constant lags, where the solution's derivatives jump, and on the
+sample instants of the system's discrete update.
+"""
+
+# A template: rigdyn.integrate.assemble prepends, for one system, the dispatch functions (field,
+# guard_values, jump), the system's kernels (sample, lags, history) and constants (directions,
+# terminal, n_guards, n_delays, n_inputs, delay_states, has_sample); rigdyn.core.codegen binds
+# the decorators jit, inline and parallel and compiles the file once per system structure.
+# ruff: noqa: F821
+
+from rigdyn.integrate.numerics import A, B, C, E, EVENT_WINDOW, INTERIOR, P, ROOT_ITERATIONS, dense
+
+@inline
+def delayed(t, y, z, p, t0, x0, hist, n_hist, w):
+    """Fill w[1] with delayed states at t from the step history (binary search)."""
+    if n_delays == 0:
+        return
+    xd, lagbuf, hbuf, tmp = w[1], w[2], w[3], w[4]
+    ht, hh, hend, hy, hq = hist
+    lags(t, y, z, p, lagbuf)
+    for i in range(n_delays):
+        s = t - lagbuf[i]
+        j = delay_states[i]
+        if s <= t0 or n_hist == 0:
+            history(s, t0, x0, p, hbuf)
+            xd[i] = hbuf[j]
+            continue
+        lo, hi = 0, n_hist - 1
+        if s < ht[0]:
+            lo = hi = 0
+        while lo < hi:  # last step starting at or before s
+            mid = (lo + hi + 1) // 2
+            if ht[mid] <= s:
+                lo = mid
+            else:
+                hi = mid - 1
+        th = (s - ht[lo]) / hh[lo]
+        q = hq[lo]
+        xd[i] = hy[lo, j] + hh[lo] * th * (q[j, 0] + th * (q[j, 1] + th * (q[j, 2] + th * q[j, 3])))
+
+@inline
+def deriv(t, y, z, p, mode, t0, x0, hist, n_hist, w, out):
+    delayed(t, y, z, p, t0, x0, hist, n_hist, w)
+    field(t, y, w[1], z, p, mode, w[0], out)
+
+@inline
+def guards_at(t, y, z, p, mode, t0, x0, hist, n_hist, w, g):
+    delayed(t, y, z, p, t0, x0, hist, n_hist, w)
+    guard_values(t, y, w[1], z, p, mode, w[0], g)
+
+@jit
+def grow(hist, n_hist, t_now, max_lag):
+    """Drop history older than max_lag, or double the buffers when all of it is still needed."""
+    ht, hh, hend, hy, hq = hist
+    keep = 0
+    while keep < n_hist - 1 and hend[keep] < t_now - 1.5 * max_lag:
+        keep += 1
+    if keep > n_hist // 4:
+        m = n_hist - keep
+        ht[:m], hh[:m], hend[:m] = ht[keep:n_hist].copy(), hh[keep:n_hist].copy(), hend[keep:n_hist].copy()
+        hy[:m], hq[:m] = hy[keep:n_hist].copy(), hq[keep:n_hist].copy()
+        return hist, m
+    cap = 2 * ht.shape[0]
+    nht, nhh, nhe = np.empty(cap), np.empty(cap), np.empty(cap)
+    nhy, nhq = np.empty((cap, hy.shape[1])), np.empty((cap, hq.shape[1], 4))
+    nht[:n_hist], nhh[:n_hist], nhe[:n_hist] = ht[:n_hist], hh[:n_hist], hend[:n_hist]
+    nhy[:n_hist], nhq[:n_hist] = hy[:n_hist], hq[:n_hist]
+    return (nht, nhh, nhe, nhy, nhq), n_hist
+
+@jit
+def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save_t, tstops,
+          sample_period, max_lag, max_steps, max_rate, out_x, out_mode, ev_t, ev_k, ev_xb, ev_xa, ev_m):
+    nx = x.shape[0]
+    x0 = x.copy()
+    w = (np.zeros(n_inputs), np.zeros(max(n_delays, 1)), np.zeros(max(n_delays, 1)), np.zeros(nx),
+         np.zeros(nx))
+    cap = 256 if n_delays > 0 else 1
+    hist = (np.empty(cap), np.empty(cap), np.empty(cap), np.empty((cap, nx)), np.empty((cap, nx, 4)))
+    n_hist = 0
+    K = np.empty((7, nx))
+    Q = np.empty((nx, 4))
+    y_new, ytmp, xs = np.empty(nx), np.empty(nx), np.empty(nx)
+    ng = max(n_guards, 1)
+    g, armed, g_prev = np.empty(ng), np.full(ng, np.nan), np.empty(ng)
+    times = np.full(EVENT_WINDOW, -np.inf)
+    n_ev, n_steps, n_rej, n_rhs, i_save, i_stop = 0, 0, 0, 0, 0, 0
+    status = Status.SUCCESS
+    t = t0
+    k_sample = 0
+    if has_sample:
+        delayed(t, x, z, p, t0, x0, hist, n_hist, w)
+        sample(0, t, x, w[1], z, p, key)
+        k_sample = 1
+    deriv(t, x, z, p, mode, t0, x0, hist, n_hist, w, K[0])
+    n_rhs += 1
+    if n_guards > 0:
+        guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
+        armed[:] = g
+    while i_save < save_t.shape[0] and save_t[i_save] <= t:
+        out_x[i_save] = x
+        out_mode[i_save] = mode
+        i_save += 1
+    while i_stop < tstops.shape[0] and tstops[i_stop] <= t:
+        i_stop += 1
+    # initial step (Hairer et al. II.4, first estimate only)
+    d0, d1 = 0.0, 0.0
+    for i in range(nx):
+        sc = atol + abs(x[i]) * rtol
+        d0 += (x[i] / sc) ** 2
+        d1 += (K[0, i] / sc) ** 2
+    d0, d1 = math.sqrt(d0 / nx), math.sqrt(d1 / nx)
+    h = h_init if h_init > 0 else (1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1)
+    h = min(h, h_max, t1 - t0)
+    h_min = 1e-14 * max(1.0, abs(t0), abs(t1))
+    while t < t1:
+        if n_steps >= max_steps:
+            status = Status.MAX_STEPS
+            break
+        target = t1
+        if i_stop < tstops.shape[0]:
+            target = min(target, tstops[i_stop])
+        t_sample = t0 + k_sample * sample_period
+        if has_sample:
+            target = min(target, t_sample)
+        if n_delays > 0:
+            lags(t, x, z, p, w[2])
+            for i in range(n_delays):
+                h = min(h, w[2][i])
+        h = min(h, h_max)
+        if t + h >= target - 1e-12 * max(1.0, abs(target)) or t + h > target:
+            h = target - t
+        # stages
+        for s in range(1, 6):
+            for i in range(nx):
+                acc = 0.0
+                for r in range(s):
+                    acc += A[s, r] * K[r, i]
+                ytmp[i] = x[i] + h * acc
+            deriv(t + C[s] * h, ytmp, z, p, mode, t0, x0, hist, n_hist, w, K[s])
+        for i in range(nx):
+            acc = 0.0
+            for r in range(6):
+                acc += B[r] * K[r, i]
+            y_new[i] = x[i] + h * acc
+        t_new = target if h == target - t else t + h
+        deriv(t_new, y_new, z, p, mode, t0, x0, hist, n_hist, w, K[6])
+        n_rhs += 6
+        err = 0.0
+        for i in range(nx):
+            acc = 0.0
+            for r in range(7):
+                acc += E[r] * K[r, i]
+            sc = atol + max(abs(x[i]), abs(y_new[i])) * rtol
+            err += (h * acc / sc) ** 2
+        err = math.sqrt(err / nx)
+        if not (err <= 1.0):
+            n_rej += 1
+            h *= 0.2 if not math.isfinite(err) else max(0.2, 0.9 * err ** -0.2)
+            if h < h_min:
+                status = Status.NON_FINITE if not math.isfinite(err) else Status.STEP_TOO_SMALL
+                break
+            continue
+        n_steps += 1
+        for i in range(nx):
+            for c in range(4):
+                acc = 0.0
+                for r in range(7):
+                    acc += K[r, i] * P[r, c]
+                Q[i, c] = acc
+        # events: check guards at interior points of the dense output, then locate the first
+        first, t_event = -1, t_new
+        if n_guards > 0:
+            g_prev[:] = armed
+            th_lo = 0.0
+            for ci in range(INTERIOR.shape[0]):
+                th = INTERIOR[ci]
+                dense(th, h, x, Q, xs)
+                guards_at(t + th * h, xs, z, p, mode, t0, x0, hist, n_hist, w, g)
+                for k in range(n_guards):
+                    gk, ak = g[k], g_prev[k]
+                    if math.isnan(gk) or math.isnan(ak):
+                        continue
+                    if ak == 0.0 or (gk != 0.0 and (gk > 0.0) == (ak > 0.0)):
+                        if gk != 0.0:
+                            g_prev[k] = gk
+                        continue
+                    rising = ak < 0.0
+                    if (directions[k] == 1 and not rising) or (directions[k] == -1 and rising):
+                        g_prev[k] = gk
+                        continue
+                    # Illinois on [th_lo, th] of the dense output
+                    lo, hi, glo, ghi = th_lo, th, ak, gk
+                    side = 0
+                    for _ in range(ROOT_ITERATIONS):
+                        if (hi - lo) * h <= event_tol or ghi == 0.0:
+                            break
+                        tm = (lo * ghi - hi * glo) / (ghi - glo)
+                        if not (lo < tm < hi):
+                            tm = 0.5 * (lo + hi)
+                        dense(tm, h, x, Q, xs)
+                        guards_at(t + tm * h, xs, z, p, mode, t0, x0, hist, n_hist, w, g)
+                        gm = g[k]
+                        if gm == 0.0:
+                            lo = hi = tm
+                            break
+                        if (gm > 0.0) == (ghi > 0.0):
+                            hi, ghi = tm, gm
+                            if side == 1:
+                                glo *= 0.5
+                            side = 1
+                        else:
+                            lo, glo = tm, gm
+                            if side == -1:
+                                ghi *= 0.5
+                            side = -1
+                    tk = t + hi * h
+                    if first < 0 or tk < t_event:
+                        first, t_event = k, tk
+                if first >= 0:
+                    break
+                th_lo = th
+        t_end = t_event if first >= 0 else t_new
+        # record the step (up to the event) in the delay history and the outputs
+        if n_delays > 0:
+            if n_hist == hist[0].shape[0]:
+                hist, n_hist = grow(hist, n_hist, t, max_lag)
+            hist[0][n_hist], hist[1][n_hist], hist[2][n_hist] = t, h, t_end
+            hist[3][n_hist] = x
+            hist[4][n_hist] = Q
+            n_hist += 1
+        while i_save < save_t.shape[0] and save_t[i_save] <= t_end:
+            dense((save_t[i_save] - t) / h, h, x, Q, xs)
+            out_x[i_save] = xs
+            out_mode[i_save] = mode
+            i_save += 1
+        factor = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err ** -0.2))
+        if first < 0:
+            x[:] = y_new
+            t = t_new
+            K[0] = K[6]
+            if n_guards > 0:
+                guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
+                for k in range(n_guards):
+                    if math.isnan(g[k]):
+                        armed[k] = np.nan
+                    elif g[k] != 0.0:
+                        armed[k] = g[k]
+            changed = False
+            if has_sample and t >= t_sample:
+                sample(k_sample, t, x, w[1], z, p, key)
+                k_sample += 1
+                changed = True
+            if i_stop < tstops.shape[0] and t >= tstops[i_stop]:
+                i_stop += 1
+                changed = True
+            if changed:
+                deriv(t, x, z, p, mode, t0, x0, hist, n_hist, w, K[0])
+                n_rhs += 1
+                if n_guards > 0:
+                    guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
+                    for k in range(n_guards):
+                        if math.isnan(g[k]) or (g[k] != 0.0 and not armed[k] == 0.0):
+                            armed[k] = g[k]
+            h *= factor
+            continue
+        # the event: state at the crossing from the dense output, then the jump
+        dense((t_event - t) / h, h, x, Q, xs)
+        x[:] = xs
+        t = t_event
+        guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
+        if n_ev < ev_t.shape[0]:
+            ev_t[n_ev], ev_k[n_ev] = t, first
+            ev_xb[n_ev] = x
+        mode = jump(first, t, x, w[0], z, p, mode)
+        if n_ev < ev_t.shape[0]:
+            ev_xa[n_ev] = x
+            ev_m[n_ev] = mode
+        n_ev += 1
+        slot = n_ev % EVENT_WINDOW
+        if t - times[slot] < EVENT_WINDOW / max_rate:
+            status = Status.EVENT_CAP
+        times[slot] = t
+        if terminal[first]:
+            status = Status.TERMINATED
+        if status != Status.SUCCESS:
+            break
+        guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
+        armed[:] = g
+        deriv(t, x, z, p, mode, t0, x0, hist, n_hist, w, K[0])
+        n_rhs += 1
+        # the guard that fired sits at zero: arm it with its sign a nudge later along the new
+        # motion, so it cannot fire again at the reset point but sees the next crossing
+        nudge = max(100.0 * event_tol, 1e-12 * abs(t))
+        for i in range(nx):
+            xs[i] = x[i] + nudge * K[0, i]
+        guards_at(t + nudge, xs, z, p, mode, t0, x0, hist, n_hist, w, g)
+        armed[first] = g[first]
+    return status, i_save, n_ev, n_steps, n_rej, n_rhs, mode
