@@ -22,6 +22,7 @@ from tqdm import tqdm
 
 from rigdyn.config import MISSING, Config, config_error, load_toml
 from rigdyn.errors import ConfigError
+from rigdyn.execute import Execution, ExecutorChoice, check_out_folder, run_scenario
 from rigdyn.report import build_summary, scenario_entry, write_html, write_summary
 from rigdyn.scenarios import registry
 from rigdyn.scenarios.base import Quantity, Scenario, check_dataset
@@ -117,6 +118,39 @@ _out_option = click.option(
 )
 
 
+# --- scale-out (rigdyn.execute): where scenarios run their ensemble jobs -----------------------
+_scheduler_option = click.option(
+    "--scheduler",
+    metavar="ADDRESS",
+    default=None,
+    help="Run ensemble jobs on this running dask.distributed scheduler (tcp://HOST:PORT).",
+)
+_cluster_option = click.option(
+    "--cluster",
+    metavar="local:N",
+    default=None,
+    help="Run ensemble jobs on a Dask cluster of N worker processes started on this machine.",
+)
+_chunk_size_option = click.option(
+    "--chunk-size",
+    type=_Validated(Annotated[int, pydantic.Field(ge=1)], "N"),
+    default=None,
+    show_default="chosen so that per-task overhead stays below 2%",
+    help="Members per task of an ensemble job.",
+)
+
+
+def _execute_options(command: Callable[..., Any]) -> Callable[..., Any]:
+    return _scheduler_option(_cluster_option(_chunk_size_option(command)))
+
+
+def _progress_line(line: str) -> None:
+    tqdm.write(line, file=sys.stderr)
+
+
+# --- end of scale-out options -------------------------------------------------------------------
+
+
 @click.group(cls=_Rigdyn, context_settings={"help_option_names": ["-h", "--help"]})
 def cli() -> None:
     """Reproduce the figures and tables of the thesis, or run your own scenario."""
@@ -138,7 +172,11 @@ def list_() -> None:
 @click.option("--quick", is_flag=True, help="Reduced sizes that run in minutes (for CI).")
 @_out_option
 @_workers_option
-def reproduce(ids: tuple[str, ...], quick: bool, out: str, workers: int) -> int:
+@_execute_options
+def reproduce(
+    ids: tuple[str, ...], quick: bool, out: str, workers: int,
+    scheduler: str | None, cluster: str | None, chunk_size: int | None,
+) -> int:
     """Run the thesis scenarios ID..., or all of them.
 
     Writes <out>/<id>.nc and <out>/<id>.png for each, and summary.json and report.html.
@@ -146,14 +184,22 @@ def reproduce(ids: tuple[str, ...], quick: bool, out: str, workers: int) -> int:
     # Every id is checked before anything runs: a typo must not cost the scenarios before it.
     scenarios = [registry.get(id_) for id_ in dict.fromkeys(ids)] if ids else registry.all_scenarios()
     jobs = [(s, s.quick_config if quick else s.Config) for s in scenarios]
-    return _run_scenarios(jobs, _output_folder(out), workers, quick=quick)
+    choice = ExecutorChoice(scheduler, cluster, workers)
+    folder = _output_folder(out)
+    check_out_folder(folder, jobs)  # before anything in the folder is touched
+    with choice.open(out=folder, chunk_size=chunk_size, log=_progress_line) as execution:
+        return _run_scenarios(jobs, folder, workers, quick=quick, execution=execution)
 
 
 @cli.command()
 @click.argument("config_file", metavar="CONFIG.toml")
 @_out_option
 @_workers_option
-def run(config_file: str, out: str, workers: int) -> int:
+@_execute_options
+def run(
+    config_file: str, out: str, workers: int,
+    scheduler: str | None, cluster: str | None, chunk_size: int | None,
+) -> int:
     """Run your own scenario from CONFIG.toml.
 
     The file names `scenario = "<id>"` and sets that scenario's config fields (tables for nested
@@ -166,7 +212,12 @@ def run(config_file: str, out: str, workers: int) -> int:
         raise ConfigError("scenario", id_, f"a scenario id, one of {known}")
     scenario = registry.get(id_)
     config = scenario.Config.from_dict(data)
-    return _run_scenarios([(scenario, lambda: config)], _output_folder(out), workers, quick=False)
+    jobs = [(scenario, lambda: config)]
+    choice = ExecutorChoice(scheduler, cluster, workers)
+    folder = _output_folder(out)
+    check_out_folder(folder, jobs)  # before anything in the folder is touched
+    with choice.open(out=folder, chunk_size=chunk_size, log=_progress_line) as execution:
+        return _run_scenarios(jobs, folder, workers, quick=False, execution=execution)
 
 
 def _output_folder(out: str) -> Path:
@@ -179,7 +230,8 @@ def _output_folder(out: str) -> Path:
 
 
 def _run_scenarios(
-    jobs: list[tuple[Scenario, Callable[[], Config]]], out: Path, workers: int, *, quick: bool
+    jobs: list[tuple[Scenario, Callable[[], Config]]], out: Path, workers: int, *, quick: bool,
+    execution: Execution | None = None,
 ) -> int:
     """Run each scenario, rewriting summary.json and report.html after each; return the exit status."""
     import matplotlib
@@ -190,7 +242,7 @@ def _run_scenarios(
     with tqdm(jobs, desc="scenarios", unit="scenario", file=sys.stderr, disable=None) as bar:
         for scenario, configure in bar:
             bar.set_postfix_str(scenario.id)
-            entries[scenario.id] = _run_one(scenario, configure, out, workers)
+            entries[scenario.id] = _run_one(scenario, configure, out, workers, execution)
             _write_reports(entries, out, quick)
             tqdm.write(_result_line(scenario.id, entries[scenario.id], out), file=sys.stdout)
     failed = any(entry["status"] != "ok" for entry in entries.values())
@@ -198,7 +250,8 @@ def _run_scenarios(
 
 
 def _run_one(
-    scenario: Scenario, configure: Callable[[], Config], out: Path, workers: int
+    scenario: Scenario, configure: Callable[[], Config], out: Path, workers: int,
+    execution: Execution | None = None,
 ) -> dict[str, Any]:
     """Run one scenario and write its files; any exception makes it a failed entry."""
     from matplotlib import pyplot as plt
@@ -209,7 +262,7 @@ def _run_one(
     start = time.perf_counter()
     figure = None
     try:
-        ds = scenario.run(configure(), workers=workers)
+        ds = run_scenario(scenario, configure(), workers=workers, execution=execution)
         check_dataset(ds)
         quantities = scenario.metrics(ds)
         wrong = [name for name, q in quantities.items() if not isinstance(q, Quantity)]

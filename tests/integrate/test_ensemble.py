@@ -88,6 +88,14 @@ def test_same_seed_same_arrays_whatever_threads_and_chunks(workers, chunk):
     assert not np.array_equal(reference.x, different.x)
 
 
+def test_a_chunk_draws_what_the_whole_ensemble_draws():
+    x0 = np.column_stack([np.linspace(-1, 1, 20), np.zeros(20)])
+    whole = simulate_ensemble(noisy_pendulum(), x0, (0.0, 5.0), 1e-3, seed=3, save_every=5000)
+    part = simulate_ensemble(noisy_pendulum(), x0[12:], (0.0, 5.0), 1e-3, seed=3, save_every=5000,
+                             member_index=np.arange(12, 20))
+    assert np.array_equal(whole.x_final[12:], part.x_final)
+
+
 def test_member_status_and_dataset():
     r = simulate_ensemble(bouncing_ball(), [[1.0, 0.0], [2.0, 0.0]], (0.0, 10.0), 1e-3, save_every=100,
                           max_event_rate=1e3)

@@ -36,6 +36,7 @@ def simulate_ensemble(
     z0=None,
     mode0: str | None = None,
     seed: int = 0,
+    member_index=None,
     save_every: int = 1,
     workers: int | None = None,
     chunk_size: int = 64,
@@ -60,11 +61,14 @@ def simulate_ensemble(
     mode0 : str, optional
         Initial mode of every member (default: the first mode).
     seed : int
-        Master seed; member j draws from the key of (seed, j).
+        Master seed; member j draws from the key of (seed, member_index[j]).
+    member_index : array of int (members,), optional
+        Global indices of these members in a larger ensemble (default 0, 1, ...), so that a chunk of
+        an ensemble draws the same numbers as the whole.
     save_every : int
         Store the state every this many steps (the final state is always returned).
     workers : int, optional
-        Threads (default: numba's default, the CPU count).
+        Threads (default: numba's current setting).
     chunk_size : int
         Members per parallel task.
     max_event_rate : float
@@ -88,6 +92,8 @@ def simulate_ensemble(
             raise ConfigError(name, value, "an integer >= 1")
     if workers is not None and (int(workers) != workers or workers < 1):
         raise ConfigError("workers", workers, "an integer >= 1")
+    if member_index is not None and np.shape(member_index) != (n,):
+        raise ConfigError("member_index", f"shape {np.shape(member_index)}", f"one index per member, shape ({n},)")
     n_steps = int(round((t1 - t0) / dt))
     sample_every = 1
     if system.sample is not None:
@@ -108,9 +114,10 @@ def simulate_ensemble(
     n_events = np.zeros(n, dtype=np.int64)
     run = compiled(system, "fixed_step").run_ensemble
     previous = numba.get_num_threads()
-    numba.set_num_threads(workers or numba.config.NUMBA_NUM_THREADS)
+    numba.set_num_threads(workers or previous)
     try:
-        run(X, Z, M, P, member_keys(seed, n), t0, dt, n_steps, int(save_every), sample_every,
+        keys = member_keys(seed, n if member_index is None else np.asarray(member_index, dtype=np.int64))
+        run(X, Z, M, P, keys, t0, dt, n_steps, int(save_every), sample_every,
             system.max_lag, float(max_event_rate), int(chunk_size), out_x, out_mode, status, n_events)
     finally:
         numba.set_num_threads(previous)
