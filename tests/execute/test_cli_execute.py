@@ -45,10 +45,12 @@ class OldStyle:
 
 @pytest.fixture(autouse=True)
 def scenarios():
-    for scenario in (PendulumRotationMap, OldStyle):
+    known = {s.id for s in registry.all_scenarios()}  # the example map is registered by the package
+    added = [s for s in (PendulumRotationMap, OldStyle) if s.id not in known]
+    for scenario in added:
         registry.register(scenario)
     yield
-    for scenario in (PendulumRotationMap, OldStyle):
+    for scenario in added:
         registry.unregister(scenario.id)
 
 

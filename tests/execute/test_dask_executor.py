@@ -80,9 +80,8 @@ def test_an_unreachable_scheduler_is_one_line():
 
 @pytest.fixture()
 def rotation_map():
-    registry.register(PendulumRotationMap)
-    yield PendulumRotationMap.id
-    registry.unregister(PendulumRotationMap.id)
+    """The example map, registered by the package (rigdyn.scenarios.example_rotation_map)."""
+    return registry.get(PendulumRotationMap.id).id
 
 
 def test_the_command_line_runs_a_scenario_on_the_scheduler(cluster, rotation_map, tmp_path):
