@@ -7,7 +7,6 @@ threads.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import numba
 import numpy as np
