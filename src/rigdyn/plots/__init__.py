@@ -1,0 +1,1 @@
+"""Plotting helpers: each draws on a matplotlib Axes from arrays read out of a Dataset."""

@@ -1,0 +1,124 @@
+"""Linear-response check of the rotor model: the no-contact regime against its closed form.
+
+Started on the closed-form steady unbalance response (an ellipse about (eps_x, eps_y)), the full hybrid
+model must stay on it while it does not touch the ring; the speed at which the ellipse first reaches the
+clearance circle predicts the grazing frequency, which a short sweep with continuation must confirm as
+its first impact. Both are independent of the thesis' windows, so they check the model and the engine.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import matplotlib.figure
+import numpy as np
+import pydantic
+import xarray as xr
+
+from rigdyn.config import Config
+from rigdyn.integrate.solve import solve
+from rigdyn.plots import rotor as rplot
+from rigdyn.rotor import jeffcott_rotor, linear_amplitudes, linear_response, linear_steady_state, table_5_2
+from rigdyn.rotor.linear import grazing_frequency
+from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.registry import register
+from rigdyn.scenarios.rotor_fig5_14 import RULES, SweepSettings, _var, grid, run_sweeps, sweeps_dataset
+
+RELATIVE_ERROR_CLAIM = 1e-6  # the acceptance level of the issue: closed form within 1e-6 relative
+THESIS_NO_IMPACT_TO = 81.03  # Table 5.3, numerical: no impact for omega <= 81.03 rad/s
+THESIS_DIGIT = 0.005
+
+
+class LinearCheckConfig(Config):
+    """Speeds [rad/s] below grazing to compare with the closed form, and the sweep around grazing."""
+
+    omegas: tuple[float, ...] = (40.0, 60.0, 70.0, 75.51, 80.0, 81.0)
+    periods: int = pydantic.Field(50, ge=1)
+    points_per_period: int = pydantic.Field(64, ge=4)
+    rtol: float = pydantic.Field(1e-11, gt=0, lt=1)
+    atol: float = pydantic.Field(1e-15, gt=0)
+    grazing_window: tuple[float, float] = (-0.2, 0.05)  # sweep from/to around the predicted grazing [rad/s]
+    sweep_step: float = pydantic.Field(0.01, gt=0)
+    phi0: float = 0.0
+    separation_rule: Literal["free", "contact"] = "free"
+    sweep: SweepSettings = SweepSettings(lyapunov_periods=0)
+    n_ranges: int = 1
+    lead_in: int = 0
+
+
+@register
+class RotorLinearCheck:
+    id = "rotor.linear"
+    title = "Rotor model without contact against the closed-form unbalance response; grazing frequency"
+    Config = LinearCheckConfig
+
+    def quick_config(self) -> LinearCheckConfig:
+        return LinearCheckConfig(omegas=(60.0, 80.0, 81.0), periods=10, grazing_window=(-0.05, 0.03),
+                                 sweep=SweepSettings(transient_periods=150, sampling_periods=48, max_period=12,
+                                                     lyapunov_periods=0, points_per_period=16))
+
+    def run(self, config: LinearCheckConfig, *, workers: int) -> xr.Dataset:
+        base = table_5_2(phi0=config.phi0, separation_rule=RULES[config.separation_rule])
+        system = jeffcott_rotor(base)
+        errors, amplitudes, ratio = [], [], []
+        for w in config.omegas:
+            p = base.replace(omega=w)
+            T = 2 * math.pi / w
+            t = np.linspace(0.0, config.periods * T, config.periods * config.points_per_period + 1)
+            sol = solve(system.with_params(p), linear_steady_state(p), (0.0, t[-1]), save_at=t,
+                        rtol=config.rtol, atol=config.atol)
+            exact = linear_response(p, t)
+            ax, ay = linear_amplitudes(p)
+            scale = np.array([ax, ay, ax * w, ay * w])  # relative to the amplitude of each state
+            err = np.max(np.abs(sol.x[:, :4] - exact) / scale) if sol.ok and np.all(sol.mode == 0) else math.inf
+            errors.append(err)
+            amplitudes.append((ax, ay))
+            ratio.append(float(np.max(np.hypot(sol["x_r"], sol["y_r"]))) / p.gamma)
+        w_g = grazing_frequency(base)
+        lo, hi = config.grazing_window
+        omegas = grid(((math.floor((w_g + lo) / config.sweep_step) * config.sweep_step,
+                        w_g + hi, config.sweep_step),))
+        sweeps = sweeps_dataset(run_sweeps(config, omegas, "up", workers))
+        d = ("check_omega",)
+        ds = xr.Dataset({
+            "max_relative_error": _var(d, errors, "1", "largest error of x_r, y_r, x_r', y_r' over each amplitude"),
+            "amplitude_x": _var(d, np.array(amplitudes)[:, 0], "m", "closed-form amplitude of x_r"),
+            "amplitude_y": _var(d, np.array(amplitudes)[:, 1], "m", "closed-form amplitude of y_r"),
+            "max_radius_over_gamma": _var(d, ratio, "1", "largest |r| of the simulated orbit over the clearance"),
+            "grazing_frequency": _var((), w_g, "rad/s", "closed-form grazing frequency"),
+        }, coords={"check_omega": ("check_omega", np.array(config.omegas),
+                                   {"units": "rad/s", "long_name": "spin speed of the check"})})
+        ds = xr.merge([ds, sweeps], combine_attrs="override")
+        ds.attrs = provenance(config)
+        return ds
+
+    def metrics(self, ds: xr.Dataset) -> dict[str, Quantity]:
+        w_g = float(ds["grazing_frequency"])
+        omega = ds["omega"].values
+        impacts = ds["n_impacts"].sel(sweep="up").values
+        first = omega[np.argmax(impacts > 0)] if np.any(impacts > 0) else math.nan
+        step = float(np.max(np.diff(omega))) if omega.size > 1 else math.nan
+        err = float(np.max(ds["max_relative_error"].values))
+        return {
+            "linear_max_relative_error": Quantity(
+                None, err, "1", None, ok=err <= RELATIVE_ERROR_CLAIM,
+                claim="without contact the model follows the closed-form unbalance ellipse within 1e-6 relative"),
+            "grazing_frequency_rad_s": Quantity(THESIS_NO_IMPACT_TO, w_g, "rad/s", step + THESIS_DIGIT),
+            "first_impact_minus_grazing_rad_s": Quantity(
+                None, first - w_g, "rad/s", None, ok=bool(0.0 < first - w_g <= step),
+                claim="the closed-form grazing frequency predicts the sweep's first impacting step "
+                      "to within one sweep step"),
+        }
+
+    def plot(self, ds: xr.Dataset) -> matplotlib.figure.Figure:
+        fig = matplotlib.figure.Figure(figsize=(10, 4), layout="constrained")
+        a, b = fig.subplots(1, 2)
+        a.semilogy(ds["check_omega"], ds["max_relative_error"], "o-")
+        a.axhline(RELATIVE_ERROR_CLAIM, color="tab:red", ls="--", lw=0.8)
+        a.set_xlabel(r"$\omega$ [rad/s]")
+        a.set_ylabel("max relative error vs closed form")
+        rplot.bifurcation_diagram(b, ds["omega"].values, ds["x_r_sample"].sel(sweep="up").values,
+                                  kind=ds["kind"].sel(sweep="up").values, title="sweep through grazing")
+        b.axvline(float(ds["grazing_frequency"]), color="tab:red", ls="--", lw=0.8)
+        return fig
