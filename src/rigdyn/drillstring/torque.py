@@ -1,0 +1,391 @@
+"""The bit-rock torque law (thesis Eq. 3.1 = Eqs 4.5-4.7, derived in Appendix A).
+
+The bit-rock interface is two sliding disks of radius R with the friction coefficient
+mu(r, w) = mu_k + (mu_s - mu_k) exp(-d_c r w) + mu_str r w (Eq. A.2). Integrating the friction
+over the disk (Eq. A.1, T = (2 W_b / R^2) int_0^R mu(r, w) r^2 dr) gives, with lambda_s = mu_s R,
+lambda_k = mu_k R, lambda_d = d_c R and lambda_str = mu_str R^2::
+
+    T_cf    = (2/3) lambda_s W_b                                         break-away torque [N m]
+    T_dr(w) = (2/3) lambda_k W_b + 2 W_b (lambda_s - lambda_k) g(lambda_d w) + (1/2) W_b lambda_str w
+    g(x)    = (2 - e^{-x} (x^2 + 2x + 2)) / x^3 = sum_n (-x)^n / (n! (n + 3))
+
+The closed form of g cancels catastrophically near x = 0 (it is a difference of numbers close to 2
+divided by x^3), so below :data:`SERIES_THRESHOLD` the series is summed instead; g(0+) = 1/3 makes
+T_dr(0+) = T_cf.
+
+**Speed unit.** Table 3.3 was fitted with the bit speed in rpm, but chapter 4 evaluates the same
+numbers with the speed in rad/s (see ``shared/spec/drillstring.md``). A :class:`TorqueLaw` therefore
+carries the speed unit its lambda_d and lambda_str refer to; every function here takes the speed in
+rad/s (SI) and converts it to that unit before applying the law.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Literal
+
+import numba
+import numpy as np
+from scipy import integrate
+
+from rigdyn.errors import ConfigError
+
+SpeedUnit = Literal["rad/s", "rpm"]
+SPEED_SCALE = {"rad/s": 1.0, "rpm": 30.0 / math.pi}  # parameter speed units per rad/s
+SERIES_THRESHOLD = 1.0  # below this x the series of g is summed (closed-form error ~ 6 eps / x^3)
+_SERIES_TERMS = 22  # x^n / (n! (n + 3)) < 1e-22 for n = 22, |x| < 1
+
+
+@numba.njit(cache=True, inline="always")
+def decay_shape(x):
+    """g(x) = (2 - e^{-x}(x^2 + 2x + 2)) / x^3 [1], with the series below SERIES_THRESHOLD."""
+    if abs(x) < SERIES_THRESHOLD:
+        # Horner on sum_n (-x)^n / (n! (n + 3)), written as nested factors -x / n
+        acc = 1.0 / (_SERIES_TERMS + 3)
+        for n in range(_SERIES_TERMS, 0, -1):
+            acc = 1.0 / (n + 2) + acc * (-x) / n
+        return acc
+    return (2.0 - math.exp(-x) * (x * x + 2.0 * x + 2.0)) / (x * x * x)
+
+
+@numba.njit(cache=True, inline="always")
+def breakaway_kernel(p):
+    """T_cf [N m] from a parameter array whose first fields are the law's (see LAW_FIELDS)."""
+    return (2.0 / 3.0) * p[1] * p[0]
+
+
+@numba.njit(cache=True, inline="always")
+def slip_kernel(w, p):
+    """T_dr(w) [N m] for the bit speed w [rad/s]; p as in :func:`breakaway_kernel`."""
+    v = w * p[5]  # speed in the unit of the parameters
+    wob, ls, lk, ld, lstr = p[0], p[1], p[2], p[3], p[4]
+    return (2.0 / 3.0) * lk * wob + 2.0 * wob * (ls - lk) * decay_shape(ld * v) + 0.5 * wob * lstr * v
+
+
+LAW_FIELDS = ("wob", "lambda_s", "lambda_k", "lambda_d", "lambda_str", "speed_scale")
+"""The fields every drill-string parameter set starts with, in this order (read by the kernels)."""
+
+
+@dataclass(frozen=True)
+class TorqueLaw:
+    """Parameters of the bit-rock torque law (Eq. 3.1) for one weight on bit.
+
+    Parameters
+    ----------
+    wob : float
+        Weight on bit W_b [N].
+    lambda_s : float
+        mu_s R, static friction times bit radius [m].
+    lambda_k : float
+        mu_k R, kinetic friction times bit radius [m].
+    lambda_d : float
+        d_c R, decay rate times bit radius [1/(speed unit)]: [s/rad] or [1/rpm].
+    lambda_str : float
+        mu_str R^2, Stribeck coefficient [m/(speed unit)]: [m s/rad] or [m/rpm].
+    speed_unit : {'rad/s', 'rpm'}
+        The speed unit lambda_d and lambda_str refer to (the thesis fitted Table 3.3 in rpm and used
+        it in rad/s in chapter 4).
+    """
+
+    wob: float
+    lambda_s: float
+    lambda_k: float
+    lambda_d: float
+    lambda_str: float
+    speed_unit: SpeedUnit = "rad/s"
+
+    def __post_init__(self) -> None:
+        if self.speed_unit not in SPEED_SCALE:
+            raise ConfigError("speed_unit", self.speed_unit, "'rad/s' or 'rpm'")
+        for name in ("wob", "lambda_s", "lambda_k", "lambda_d", "lambda_str"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(name, value, "a finite number >= 0")
+
+    @property
+    def speed_scale(self) -> float:
+        """Parameter speed units per rad/s (1 for 'rad/s', 30/pi for 'rpm')."""
+        return SPEED_SCALE[self.speed_unit]
+
+    def to_array(self) -> np.ndarray:
+        """The law's fields in the order of :data:`LAW_FIELDS` (for the compiled kernels)."""
+        return np.array([self.wob, self.lambda_s, self.lambda_k, self.lambda_d, self.lambda_str, self.speed_scale])
+
+    def fields(self) -> dict[str, float]:
+        """The law as the leading fields of a model's Params (see :data:`LAW_FIELDS`)."""
+        return dict(zip(LAW_FIELDS, map(float, self.to_array())))
+
+    def with_wob(self, wob: float) -> "TorqueLaw":
+        """The same friction parameters at another weight on bit [N]."""
+        return replace(self, wob=float(wob))
+
+    @classmethod
+    def from_fields(cls, params) -> "TorqueLaw":
+        """The law held by a model's Params (the inverse of :meth:`fields`)."""
+        scale = float(params.speed_scale)
+        unit = next((u for u, s in SPEED_SCALE.items() if abs(s - scale) < 1e-12 * s), None)
+        if unit is None:
+            raise ConfigError("speed_scale", scale, f"one of {sorted(SPEED_SCALE.values())}")
+        return cls(params.wob, params.lambda_s, params.lambda_k, params.lambda_d, params.lambda_str, unit)
+
+
+def breakaway_torque(law: TorqueLaw) -> float:
+    """T_cf = (2/3) lambda_s W_b, the torque a stuck bit holds before it slips [N m] (Eq. 4.6)."""
+    return float(breakaway_kernel(law.to_array()))
+
+
+def slip_torque(speed, law: TorqueLaw) -> np.ndarray:
+    """T_dr(w), the reaction torque of a slipping bit [N m] (Eq. 4.7).
+
+    Parameters
+    ----------
+    speed : array_like
+        Bit speed w [rad/s], >= 0 (the bit never turns backwards).
+    law : TorqueLaw
+        The law and its speed unit.
+
+    Returns
+    -------
+    ndarray
+        T_dr [N m], same shape as ``speed``; T_dr(0) is the limit T_dr(0+) = T_cf.
+    """
+    w = np.asarray(speed, dtype=float)
+    if np.any(~np.isfinite(w)) or np.any(w < 0):
+        raise ConfigError("speed", "negative or non-finite speeds", "bit speeds >= 0 [rad/s]")
+    return _slip_vector(w.ravel(), law.to_array()).reshape(w.shape)
+
+
+@numba.njit(cache=True)
+def _slip_vector(w, p):
+    out = np.empty_like(w)
+    for i in range(w.shape[0]):
+        out[i] = slip_kernel(w[i], p)
+    return out
+
+
+def slip_torque_slope(speed, law: TorqueLaw) -> np.ndarray:
+    """dT_dr/dw [N m s/rad] at the bit speed w [rad/s] (for the linear stability of fixed points).
+
+    Uses g'(x) = (e^{-x} - 3 g(x)) / x, from x^3 g(x) = int_0^x s^2 e^{-s} ds, with its series
+    g'(0) = -1/4 + x/5 - ... near 0.
+    """
+    w = np.atleast_1d(np.asarray(speed, dtype=float))
+    s = law.speed_scale
+    x = law.lambda_d * w * s
+    g = _decay_vector(x)
+    small = np.abs(x) < 1e-3
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dg = np.where(small, -0.25 + x / 5.0 - x * x / 12.0, (np.exp(-x) - 3.0 * g) / np.where(small, 1.0, x))
+    slope = 2 * law.wob * (law.lambda_s - law.lambda_k) * dg * law.lambda_d * s + 0.5 * law.wob * law.lambda_str * s
+    return slope.reshape(np.shape(speed))
+
+
+@numba.njit(cache=True)
+def _decay_vector(x):
+    out = np.empty_like(x)
+    for i in range(x.shape[0]):
+        out[i] = decay_shape(x[i])
+    return out
+
+
+def decay_shape_values(x) -> np.ndarray:
+    """g(x) of :func:`decay_shape` on an array [1]."""
+    a = np.asarray(x, dtype=float)
+    return _decay_vector(a.ravel()).reshape(a.shape)
+
+
+def slip_torque_quadrature(speed: float, law: TorqueLaw, radius: float) -> float:
+    """T_dr(w) [N m] by adaptive quadrature of Eq. A.1, independent of the closed form.
+
+    T = (2 W_b / R^2) int_0^R mu(r, w) r^2 dr with mu = mu_k + (mu_s - mu_k) exp(-d_c r w) + mu_str r w
+    and mu_s = lambda_s / R, mu_k = lambda_k / R, d_c = lambda_d / R, mu_str = lambda_str / R^2.
+
+    Parameters
+    ----------
+    speed : float
+        Bit speed w [rad/s].
+    law : TorqueLaw
+        The law.
+    radius : float
+        Bit radius R [m] (the result does not depend on it; it is the check that it does not).
+    """
+    if not radius > 0:
+        raise ConfigError("radius", radius, "a bit radius > 0 [m]")
+    v = float(speed) * law.speed_scale
+    mu_s, mu_k = law.lambda_s / radius, law.lambda_k / radius
+    d_c, mu_str = law.lambda_d / radius, law.lambda_str / radius**2
+
+    def integrand(r: float) -> float:
+        return (mu_k + (mu_s - mu_k) * math.exp(-d_c * r * v) + mu_str * r * v) * r * r
+
+    value, _ = integrate.quad(integrand, 0.0, radius, epsabs=0.0, epsrel=1e-13, limit=200)
+    return 2.0 * law.wob / radius**2 * value
+
+
+def equivalent_friction(speed, law: TorqueLaw, radius: float) -> np.ndarray:
+    """Equivalent friction coefficient mu_eq = 3 T_dr / (2 R W_b) [1] (Fig. 3.19).
+
+    The uniform coefficient that gives the same torque through Eq. A.1 (a constant mu gives
+    T = (2/3) mu R W_b).
+
+    Parameters
+    ----------
+    speed : array_like
+        Bit speed [rad/s].
+    law : TorqueLaw
+        The law.
+    radius : float
+        Bit radius R [m].
+    """
+    if not radius > 0:
+        raise ConfigError("radius", radius, "a bit radius > 0 [m]")
+    if law.wob <= 0:
+        raise ConfigError("law.wob", law.wob, "a weight on bit > 0 [N]")
+    return 1.5 * slip_torque(speed, law) / (radius * law.wob)
+
+
+# ---- identification -----------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class TorqueFit:
+    """A torque law identified from measured (speed, TOB, WOB) rows.
+
+    Attributes
+    ----------
+    law : TorqueLaw
+        The fitted law at the mean weight on bit of the rows (for the constant-friction case
+        lambda_s = lambda_k and lambda_d = lambda_str = 0).
+    fit : rigdyn.identify.FitResult
+        Estimates, standard errors and covariance of the fitted lambdas (units in ``fit.units``),
+        residuals [N m].
+    rms_nm : float
+        Root-mean-square residual [N m].
+    """
+
+    law: TorqueLaw
+    fit: object
+    rms_nm: float
+
+
+_FULL = ("lambda_s", "lambda_k", "lambda_d", "lambda_str")
+
+
+def _law_units(unit: str) -> tuple[str, ...]:
+    return ("m", "m", "s/rad" if unit == "rad/s" else "1/rpm", "m s/rad" if unit == "rad/s" else "m/rpm")
+
+
+def _rows(speed, tob, wob) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    arrays = [np.asarray(a, dtype=float).ravel() for a in (speed, tob, wob)]
+    n = arrays[0].size
+    names = ("speed", "tob", "wob")
+    for name, a in zip(names, arrays):
+        if a.size != n or not np.all(np.isfinite(a)):
+            raise ConfigError(name, f"{a.size} values", f"{n} finite values, one per row")
+    if np.any(arrays[0] < 0) or np.any(arrays[2] <= 0):
+        raise ConfigError("speed, wob", "negative speed or non-positive WOB", "speeds >= 0 [rad/s], WOB > 0 [N]")
+    return arrays[0], arrays[1], arrays[2]
+
+
+def fit_torque_law(speed, tob, wob, *, speed_unit: SpeedUnit = "rpm", sigma=None,
+                   constant_friction: bool = False) -> TorqueFit:
+    """Fit the torque law (Eq. 3.1) to measured rows of (bit speed, TOB, WOB) by least squares.
+
+    Each row is modelled at its own weight on bit, T_i = T_dr(w_i; W_i, lambda), with one set of
+    lambdas for all rows (fit one WOB level at a time, as Table 3.3 does: see
+    :func:`fit_torque_law_by_wob`). Bounds: every lambda >= 0.
+
+    Parameters
+    ----------
+    speed : array_like (n,)
+        Bit speed [rad/s], >= 0.
+    tob : array_like (n,)
+        Torque on bit [N m].
+    wob : array_like (n,)
+        Weight on bit [N], > 0.
+    speed_unit : {'rpm', 'rad/s'}
+        The speed unit the fitted lambda_d and lambda_str refer to (Table 3.3 used rpm).
+    sigma : float or array_like (n,), optional
+        Standard deviation of each TOB [N m]; given, the covariance is absolute, otherwise it is
+        scaled by the residual scatter.
+    constant_friction : bool
+        Fit only lambda_k of a constant torque (2/3) lambda_k W_b (the 0.94 and 0.85 kN rows).
+
+    Returns
+    -------
+    TorqueFit
+    """
+    from rigdyn.identify.fit import fit_least_squares
+
+    if speed_unit not in SPEED_SCALE:
+        raise ConfigError("speed_unit", speed_unit, "'rad/s' or 'rpm'")
+    w, t, W = _rows(speed, tob, wob)
+    scale = SPEED_SCALE[speed_unit]
+    index = np.arange(w.size, dtype=float)
+    absolute = sigma is not None
+    if constant_friction:
+        def model(i, lam_k):
+            return (2.0 / 3.0) * lam_k * W[i.astype(int)]
+
+        fit = fit_least_squares(model, index, t, [1.5 * np.mean(t / W)], names=("lambda_k",), units=("m",),
+                                sigma=sigma, absolute_sigma=absolute, bounds=([0.0], [np.inf]))
+        lam = fit["lambda_k"]
+        law = TorqueLaw(float(np.mean(W)), lam, lam, 0.0, 0.0, speed_unit)
+        return TorqueFit(law, fit, float(np.sqrt(np.mean(fit.residuals ** 2))))
+
+    def model(i, ls, lk, ld, lstr):
+        p = np.array([0.0, ls, lk, ld, lstr, scale])
+        rows = i.astype(int)
+        out = np.empty(rows.size)
+        for j, r in enumerate(rows):
+            p[0] = W[r]
+            out[j] = slip_kernel(w[r], p)
+        return out
+
+    ratio = 1.5 * t / W  # the lambda a constant friction would need at each row [m]
+    order = np.argsort(w)
+    lam_k0 = float(np.mean(ratio[order[-max(1, w.size // 3):]]))
+    lam_s0 = max(float(ratio[order[0]]), lam_k0) * 1.05
+    typical = float(np.median(w[w > 0])) * scale if np.any(w > 0) else 1.0
+    best = None
+    for decay in (0.3, 1.0, 3.0, 10.0):  # multi-start over the decay rate: the fit is not convex in it
+        p0 = [lam_s0, lam_k0, decay / typical, 1e-3 * lam_k0 / typical]
+        try:
+            fit = fit_least_squares(model, index, t, p0, names=_FULL, units=_law_units(speed_unit), sigma=sigma,
+                                    absolute_sigma=absolute, bounds=([0.0] * 4, [np.inf] * 4))
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+        if best is None or fit.rss < best.rss:
+            best = fit
+    if best is None:
+        raise ConfigError("rows", w.size, "rows the torque law can be fitted to")
+    law = TorqueLaw(float(np.mean(W)), best["lambda_s"], best["lambda_k"], best["lambda_d"], best["lambda_str"],
+                    speed_unit)
+    return TorqueFit(law, best, float(np.sqrt(np.mean(best.residuals ** 2))))
+
+
+def wob_groups(wob, tolerance: float = 300.0) -> list[np.ndarray]:
+    """Indices of rows at one WOB level: sorted WOB values split where the gap exceeds ``tolerance`` [N]."""
+    W = np.asarray(wob, dtype=float).ravel()
+    if not tolerance > 0:
+        raise ConfigError("tolerance", tolerance, "a WOB gap > 0 [N]")
+    order = np.argsort(W)
+    cuts = np.flatnonzero(np.diff(W[order]) > tolerance) + 1
+    return [np.sort(g) for g in np.split(order, cuts)]
+
+
+def fit_torque_law_by_wob(speed, tob, wob, *, tolerance: float = 300.0, **options) -> list[TorqueFit]:
+    """One :func:`fit_torque_law` per WOB level (Table 3.3 style); ``options`` are passed on.
+
+    Levels with fewer rows than five (the four lambdas need a residual) fall back to the
+    constant-friction fit.
+    """
+    w, t, W = _rows(speed, tob, wob)
+    fits = []
+    sigma = options.pop("sigma", None)
+    for rows in wob_groups(W, tolerance):
+        s = None if sigma is None else np.broadcast_to(np.asarray(sigma, dtype=float), w.shape)[rows]
+        constant = options.get("constant_friction", False) or rows.size < 5
+        kwargs = options | {"constant_friction": constant}
+        fits.append(fit_torque_law(w[rows], t[rows], W[rows], sigma=s, **kwargs))
+    return fits

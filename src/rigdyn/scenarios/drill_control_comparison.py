@@ -1,0 +1,191 @@
+"""Beyond the thesis: the sliding-mode controller against two industrial-style baselines.
+
+The rig of Fig. 4.8 under three top-drive controllers, each with the motor's 22.62 N m floor, with
+and without the 0.4 s delay, switched on at 30 s on the developed stick-slip:
+
+* sliding mode, the thesis' case 1 settings untouched (Eqs 4.22-4.27);
+* a PI speed loop ("soft speed" style);
+* a PI loop whose set-point yields to the high-passed string torque ("soft torque" style).
+
+The baseline gains are not from the thesis: by default they are the best of a coarse grid on the
+delayed rig (``tune_baselines = True`` reruns that grid and uses its winners). So on the delayed
+rig the comparison favours the baselines by construction, while the sliding-mode settings were made
+for the ideal actuator; the claims below only state what each controller achieves. Measures over
+the last 20 s: peak-to-peak bit speed, vibration reduction 1 - A_c / A_un against the settled
+open-loop stick-slip, stick fraction after switch-on, severity index, mean speed error, peak torque.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pydantic
+import xarray as xr
+from matplotlib.figure import Figure
+
+from rigdyn.config import Config
+from rigdyn.drillstring import measures
+from rigdyn.drillstring.control import PISpeedParams, SlidingModeParams, SoftTorqueParams, window_fields
+from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.drill_common import (SAVE_STEP_S, ActuatorConfig, PlantConfig, SlidingModeConfig, simulate_loop,
+                                           stack_runs)
+from rigdyn.scenarios.registry import register
+
+Positive = pydantic.PositiveFloat
+PI_GRID = {"proportional_gain": (5.0, 10.0, 20.0, 50.0, 100.0), "integral_gain": (1.0, 5.0, 20.0, 50.0)}
+SOFT_TORQUE_GRID = {"proportional_gain": (10.0, 20.0, 50.0), "integral_gain": (5.0, 20.0),
+                    "torque_gain": (0.03, 0.1, 0.3), "filter_time": (1.0, 3.0)}
+CONTROLLERS = ("sliding_mode", "pi_speed", "soft_torque")
+ACTUATORS = {"delay_floor": "0.4 s delay and floor", "floor_only": "floor, no delay"}
+
+
+class PIConfig(Config):
+    """PI speed loop gains [N m s/rad], [N m/rad]."""
+
+    proportional_gain: Positive = PISpeedParams.proportional_gain
+    integral_gain: float = pydantic.Field(PISpeedParams.integral_gain, ge=0.0)
+
+
+class SoftTorqueConfig(PIConfig):
+    """Soft-torque style loop: PI gains, torque gain [rad/(s N m)], filter time [s]."""
+
+    proportional_gain: Positive = SoftTorqueParams.proportional_gain
+    integral_gain: float = pydantic.Field(SoftTorqueParams.integral_gain, ge=0.0)
+    torque_gain: float = pydantic.Field(SoftTorqueParams.torque_gain, ge=0.0)
+    filter_time: Positive = SoftTorqueParams.filter_time
+
+
+class ComparisonConfig(Config):
+    """Controller comparison on the Fig. 4.8 rig (SI)."""
+
+    duration_s: Positive = 150.0
+    switch_on_s: Positive = 30.0
+    measure_last_s: Positive = 20.0
+    uncontrolled_window_s: tuple[float, float] = (100.0, 150.0)
+    save_step_s: Positive = SAVE_STEP_S
+    plant: PlantConfig = PlantConfig()
+    actuator: ActuatorConfig = ActuatorConfig()
+    sliding_mode: SlidingModeConfig = SlidingModeConfig()
+    pi_speed: PIConfig = PIConfig()
+    soft_torque: SoftTorqueConfig = SoftTorqueConfig()
+    tune_baselines: bool = False
+    rtol: Positive = 1e-9
+
+    @pydantic.model_validator(mode="after")
+    def _windows_inside(self):
+        low, high = self.uncontrolled_window_s
+        if not 0 <= low < high <= self.duration_s:
+            raise ValueError(f"uncontrolled_window_s: a window inside [0, duration_s = {self.duration_s}] s")
+        if not self.switch_on_s + 10.0 < self.duration_s - self.measure_last_s:
+            raise ValueError("switch_on_s: at least 10 s before the measuring window")
+        return self
+
+
+def _common(config: ComparisonConfig, actuator: ActuatorConfig) -> dict:
+    return {**window_fields([(config.switch_on_s, math.inf)]), "target_speed": config.sliding_mode.target_speed_rad_s,
+            "open_loop_torque": config.sliding_mode.open_loop_torque_nm,
+            "floor": -math.inf if actuator.floor_nm is None else actuator.floor_nm,
+            "ceiling": math.inf if actuator.ceiling_nm is None else actuator.ceiling_nm}
+
+
+def _controller(config: ComparisonConfig, name: str, actuator: ActuatorConfig, gains: dict | None = None):
+    if name == "sliding_mode":
+        return config.sliding_mode.params([(config.switch_on_s, None)], actuator)
+    if name == "pi_speed":
+        return PISpeedParams(**_common(config, actuator), **(gains or config.pi_speed.model_dump()))
+    return SoftTorqueParams(**_common(config, actuator), **(gains or config.soft_torque.model_dump()))
+
+
+def _amplitude(ds: xr.Dataset, config: ComparisonConfig) -> float:
+    t = ds["time"].values
+    return measures.peak_to_peak(t, ds["bit_speed"].values, t[-1] - config.measure_last_s, t[-1])
+
+
+def tune(config: ComparisonConfig, name: str, grid: dict) -> tuple[dict, np.ndarray]:
+    """The grid point with the smallest peak-to-peak bit speed on the delayed rig, and every score."""
+    plant = config.plant.params()
+    keys = list(grid)
+    scores = []
+    for values in itertools.product(*(grid[k] for k in keys)):
+        gains = dict(zip(keys, values))
+        ds = simulate_loop(plant, _controller(config, name, config.actuator, gains), config.duration_s,
+                           delay=config.actuator.delay_s, save_step=config.save_step_s, rtol=config.rtol)
+        scores.append((_amplitude(ds, config), gains))
+    best = min(scores, key=lambda s: s[0])[1]
+    return best, np.array([s[0] for s in scores])
+
+
+@register
+class ControllerComparison:
+    id = "drill_control_comparison"
+    title = "Beyond the thesis: sliding mode against PI speed and soft-torque loops, with and without the delay"
+    Config = ComparisonConfig
+
+    def quick_config(self) -> ComparisonConfig:
+        return ComparisonConfig(duration_s=90.0, uncontrolled_window_s=(50.0, 90.0))
+
+    def run(self, config: ComparisonConfig, *, workers: int) -> xr.Dataset:
+        plant = config.plant.params()
+        tuned = {}
+        if config.tune_baselines:
+            tuned["pi_speed"], _ = tune(config, "pi_speed", PI_GRID)
+            tuned["soft_torque"], _ = tune(config, "soft_torque", SOFT_TORQUE_GRID)
+        never_on = SlidingModeParams(open_loop_torque=config.sliding_mode.open_loop_torque_nm)
+        runs = {"open loop": simulate_loop(plant, never_on, config.duration_s, save_step=config.save_step_s,
+                                           rtol=config.rtol)}
+        actuators = {"delay_floor": config.actuator, "floor_only": config.actuator.model_copy(update={"delay_s": 0.0})}
+        for name in CONTROLLERS:
+            for label, actuator in actuators.items():
+                controller = _controller(config, name, actuator, tuned.get(name))
+                runs[f"{name} {label}"] = simulate_loop(plant, controller, config.duration_s, delay=actuator.delay_s,
+                                                        save_step=config.save_step_s, rtol=config.rtol)
+        ds = stack_runs(runs)
+        ds.attrs.update(provenance(config))
+        return ds
+
+    def metrics(self, ds: xr.Dataset) -> dict[str, Quantity]:
+        config = ComparisonConfig.model_validate_json(ds.attrs["config"])
+        t = ds["time"].values
+        start = t[-1] - config.measure_last_s
+        a_un = measures.peak_to_peak(t, ds["bit_speed"].sel(run="open loop").values, *config.uncontrolled_window_s)
+        out = {}
+        for name in CONTROLLERS:
+            for label, words in ACTUATORS.items():
+                run = ds.sel(run=f"{name} {label}")
+                wb = run["bit_speed"].values
+                a_c = measures.peak_to_peak(t, wb, start)
+                reduction = 100 * measures.reduction_from_amplitudes(a_un, a_c)
+                stick = measures.stick_stats(t, run["stuck"].values > 0.5, config.switch_on_s + 10.0).fraction
+                error = abs(float(np.mean(wb[t >= start])) - config.sliding_mode.target_speed_rad_s)
+                peak = float(np.max(run["motor_torque"].values[t >= config.switch_on_s]))
+                key = f"{name}_{label}"
+                out[f"{key}_vibration_reduction_percent"] = Quantity(
+                    None, reduction, "%", None, ok=bool(reduction > 0),
+                    claim=f"{name} ({words}) reduces the peak-to-peak bit speed of the open-loop stick-slip")
+                out[f"{key}_stick_fraction"] = Quantity(
+                    None, stick, "1", None, ok=bool(stick == 0.0),
+                    claim=f"{name} ({words}): no sticking from 10 s after switch-on")
+                out[f"{key}_mean_speed_error_rad_s"] = Quantity(
+                    None, error, "rad/s", None, ok=bool(error < 0.05 * config.sliding_mode.target_speed_rad_s),
+                    claim=f"{name} ({words}): mean bit speed within 5 % of w_d over the last 20 s")
+                out[f"{key}_peak_torque_nm"] = Quantity(None, peak, "N m", None, ok=bool(np.isfinite(peak)),
+                                                        claim=f"{name} ({words}): largest torque after switch-on")
+        return out
+
+    def plot(self, ds: xr.Dataset) -> Figure:
+        from rigdyn.plots import drillstring as plots
+
+        config = ComparisonConfig.model_validate_json(ds.attrs["config"])
+        fig = Figure(figsize=(11, 6.5))
+        axes = fig.subplots(2, 3)
+        t = ds["time"].values
+        for j, name in enumerate(CONTROLLERS):
+            for i, label in enumerate(ACTUATORS):
+                run = ds.sel(run=f"{name} {label}")
+                plots.time_history(axes[i, j], t, run["top_speed"].values, run["bit_speed"].values,
+                                   windows=[(config.switch_on_s, math.inf)])
+                axes[i, j].set_title(f"{name}, {ACTUATORS[label]}", fontsize=9)
+        fig.tight_layout()
+        return fig
