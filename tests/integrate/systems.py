@@ -162,3 +162,25 @@ def clock_guards() -> System:
     """A guard that dips below zero for 0.02 s inside one step, and one with an identity reset."""
     return System("clock_guards", (Variable("clock", "s"),), OscillatorParams(), (Mode("run", clock),),
                   guards=(Guard("dip", near_miss, 0), Guard("half", at_half, 0)))
+
+
+@numba.njit
+def at_one(t, x, u, z, p):
+    return t - 1.0
+
+
+def tick() -> System:
+    """A clock with a guard at t = 1, to land an event on a stop."""
+    return System("tick", (Variable("clock", "s"),), OscillatorParams(), (Mode("run", clock),),
+                  guards=(Guard("tick", at_one, +1),))
+
+
+@numba.njit
+def narrow_bump(t, x, u, z, p):
+    return 1e-6 - (x[0] - 0.3) ** 2
+
+
+def clock_bump() -> System:
+    """A guard positive only on (0.299, 0.301): between two checkpoints of a 1 s step."""
+    return System("clock_bump", (Variable("clock", "s"),), OscillatorParams(), (Mode("run", clock),),
+                  guards=(Guard("bump", narrow_bump, 0),))

@@ -8,7 +8,7 @@ from rigdyn.errors import ConfigError, Status
 from rigdyn.examples.driven_pendulum import driven_pendulum
 from rigdyn.integrate.solve import solve
 from systems import (BallParams, ball_impact_times, bouncing_ball, delay_equation, delay_solution,
-                     clock_guards, exp_delay_equation, oscillator, two_guards)
+                     clock_bump, clock_guards, exp_delay_equation, oscillator, tick, two_guards)
 
 
 def test_fifth_order_convergence():
@@ -73,6 +73,16 @@ def test_guard_dipping_inside_one_step_is_found_and_none_refires():
     sol = solve(clock_guards(), [0.0], (0.0, 1.0), first_step=1.0, max_step=1.0)
     assert list(sol.event_guard) == [0, 1, 0]
     assert np.allclose(sol.event_t, [0.49, 0.5, 0.51], atol=1e-12)
+
+
+def test_narrow_bump_between_checkpoints_is_found():
+    sol = solve(clock_bump(), [0.0], (0.0, 1.0), first_step=1.0, max_step=1.0)
+    assert np.allclose(sol.event_t, [0.299, 0.301], atol=1e-12)
+
+
+def test_event_on_a_stop_does_not_stall():
+    sol = solve(tick(), [0.0], (0.0, 2.0), tstops=[1.0], save_at=[2.0])
+    assert sol.status == Status.SUCCESS and np.allclose(sol.event_t, [1.0]) and sol.x[-1, 0] == pytest.approx(2.0)
 
 
 def test_delay_equation_matches_method_of_steps():

@@ -5,7 +5,7 @@ Its arrays put the plant first and the controller after it::
 
     x = [plant states | controller states]
     z = [plant discrete | controller discrete | held command | actuator noise]
-    p = [plant params | controller params]
+    p = [plant params | controller params | floor, ceiling, actuator noise, resolution, sensor noise]
 
 so the plant's own kernels (which index from 0) run unchanged on the composed arrays. A controller's
 kernels see only their own slices, with the signatures
@@ -115,8 +115,11 @@ class ClosedLoopParams(Params):
     sensor: Sensor
 
     def to_array(self) -> np.ndarray:
-        # actuator and sensor settings are compiled into the loop; the kernels read plant + controller
-        return np.concatenate([self.plant.to_array(), self.controller.to_array()])
+        # the actuator's delay shapes the compiled loop (its delays); its other settings and the
+        # sensor's are values, so an ensemble can vary them without compiling again
+        a, s = self.actuator, self.sensor
+        limits = [a.floor, a.ceiling, a.noise, s.resolution, s.noise]
+        return np.concatenate([self.plant.to_array(), self.controller.to_array(), limits])
 
     def as_dict(self) -> dict:
         return {f.name: getattr(self, f.name).as_dict() for f in dataclasses.fields(self)}
@@ -142,7 +145,8 @@ def no_draw(k, t, key, zc, pc):
 # arrays as they are; controller kernels get their slices.
 LOOP_SOURCE = """
 @inline
-def measure(t, y, key, k, out):
+def measure(t, y, p, key, k, out):
+    resolution, s_noise = p[pa0 + 3], p[pa0 + 4]
     for i in range(y.shape[0]):
         v = y[i]
         if s_noise > 0.0:
@@ -153,15 +157,15 @@ def measure(t, y, key, k, out):
 
 
 @inline
-def clip(v):
-    return min(max(v, floor), ceiling)
+def clip(v, p):
+    return min(max(v, p[pa0]), p[pa0 + 1])
 
 
 @jit
 def inputs(t, x, xd, z, p, u):
     if sampled:
         for i in range(n_u):
-            u[i] = clip(z[zh + i] + z[zh + n_u + i])
+            u[i] = clip(z[zh + i] + z[zh + n_u + i], p)
         return
     if delay > 0.0:  # the command as it was one delay ago: evaluated on the delayed state
         xs = xd[n_cd:]
@@ -169,16 +173,17 @@ def inputs(t, x, xd, z, p, u):
     else:
         command(t, x[:n_p], xd[:n_cd], x[n_p:], z[zc0:zc1], p[pc0:], u)
     for i in range(n_u):
-        u[i] = clip(u[i])
+        u[i] = clip(u[i], p)
 
 
 @jit
 def sample(k, t, x, xd, z, p, key):
     y = np.empty(n_p)
-    measure(t, x[:n_p], key, k, y)
+    measure(t, x[:n_p], p, key, k, y)
     draw(k, t, key, z[zc0:zc1], p[pc0:])
     command(t, y, xd[:n_cd], x[n_p:], z[zc0:zc1], p[pc0:], z[zh:zh + n_u])
     for i in range(n_u):
+        a_noise = p[pa0 + 2]
         z[zh + n_u + i] = a_noise * (2.0 * uniform(key, 2000 + i, k) - 1.0) if a_noise > 0.0 else 0.0
 
 
@@ -239,9 +244,8 @@ def closed_loop(plant: System, controller: Controller, actuator: Actuator = Actu
     n_x = n_p + n_c
     constants = {
         "n_p": n_p, "n_u": n_u, "pc0": len(plant.params.to_array()), "zc0": zc0, "zc1": zc1, "zh": zc1,
+        "pa0": len(plant.params.to_array()) + len(controller.params.to_array()),
         "n_cd": len(controller.delays), "sampled": sampled, "delay": float(actuator.delay),
-        "floor": float(actuator.floor), "ceiling": float(actuator.ceiling), "a_noise": float(actuator.noise),
-        "s_noise": float(sensor.noise), "resolution": float(sensor.resolution),
     }
     kernels = {
         "uniform": uniform, "command": controller.command, "derivative": controller.derivative or no_derivative,

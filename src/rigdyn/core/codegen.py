@@ -47,7 +47,7 @@ def importable_name(fn: Any) -> tuple[str, str] | None:
 
 
 def _fingerprint(fn: Any, seen: set[int] | None = None) -> str:
-    """The code of a kernel and of the compiled functions it calls by global name, for the hash."""
+    """The code of a kernel, the global constants it reads and the compiled functions it calls."""
     seen = set() if seen is None else seen
     py = getattr(fn, "py_func", fn)
     code = getattr(py, "__code__", None)
@@ -56,9 +56,12 @@ def _fingerprint(fn: Any, seen: set[int] | None = None) -> str:
     seen.add(id(fn))
     parts = [code.co_code.hex(), repr(code.co_consts), repr(code.co_names)]
     for name in code.co_names:
-        callee = getattr(py, "__globals__", {}).get(name)
-        if hasattr(callee, "py_func"):
-            parts.append(_fingerprint(callee, seen))
+        value = getattr(py, "__globals__", {}).get(name)
+        if hasattr(value, "py_func"):
+            parts.append(_fingerprint(value, seen))
+        elif isinstance(value, (int, float, complex, str, bytes, tuple, np.ndarray, np.generic)):
+            # numba freezes global values into the machine code: an edited constant needs a new file
+            parts.append(f"{name}={value!r}")
     return "|".join(parts)
 
 
@@ -77,9 +80,11 @@ import numba
 import numpy as np
 from rigdyn.errors import Status
 
-jit = numba.njit(cache={cache})
-inline = numba.njit(cache={cache}, inline="always")
-parallel = numba.njit(cache={cache}, parallel=True)
+# nogil: threads of a process (sweeps, executors) can run kernels side by side. "inline" helpers are
+# left to LLVM's inliner: numba-level inlining made compiling slower and the code no faster.
+jit = numba.njit(cache={cache}, nogil=True)
+inline = numba.njit(cache={cache}, nogil=True)
+parallel = numba.njit(cache={cache}, nogil=True, parallel=True)
 """
 
 
@@ -123,4 +128,7 @@ def compile_module(name: str, source: str, kernels: dict[str, Any], constants: d
     if root not in sys.path:
         sys.path.append(root)
     importlib.invalidate_caches()
+    package = importlib.import_module(PACKAGE)
+    if str(folder) not in list(package.__path__):  # the kernel folder changed within this process
+        package.__path__.append(str(folder))
     return importlib.import_module(f"{PACKAGE}.{stem}")

@@ -61,6 +61,44 @@ def guards_at(t, y, z, p, mode, t0, x0, hist, n_hist, w, g):
     guard_values(t, y, w[1], z, p, mode, w[0], g)
 
 @jit
+def vertex(a, fa, b, fb, c, fc):
+    """Abscissa of the extremum of the parabola through three points (b if they are collinear)."""
+    den = (b - a) * (fb - fc) - (b - c) * (fb - fa)
+    if den == 0.0:
+        return b
+    v = b - 0.5 * ((b - a) ** 2 * (fb - fc) - (b - c) ** 2 * (fb - fa)) / den
+    return min(max(v, a), c)
+
+
+@jit
+def illinois(k, lo, hi, glo, ghi, t, h, x, Q, z, p, mode, t0, x0, hist, n_hist, w, xs, g, event_tol):
+    """Fraction of the step where guard k crosses zero in [lo, hi], on the dense output."""
+    side = 0
+    for _ in range(ROOT_ITERATIONS):
+        if (hi - lo) * h <= event_tol or ghi == 0.0:
+            break
+        tm = (lo * ghi - hi * glo) / (ghi - glo)
+        if not (lo < tm < hi):
+            tm = 0.5 * (lo + hi)
+        dense(tm, h, x, Q, xs)
+        guards_at(t + tm * h, xs, z, p, mode, t0, x0, hist, n_hist, w, g)
+        gm = g[k]
+        if gm == 0.0:
+            return tm
+        if (gm > 0.0) == (ghi > 0.0):
+            hi, ghi = tm, gm
+            if side == 1:
+                glo *= 0.5
+            side = 1
+        else:
+            lo, glo = tm, gm
+            if side == -1:
+                ghi *= 0.5
+            side = -1
+    return hi
+
+
+@jit
 def grow(hist, n_hist, t_now, max_lag):
     """Drop history older than max_lag, or double the buffers when all of it is still needed."""
     ht, hh, hend, hy, hq = hist
@@ -94,6 +132,7 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
     y_new, ytmp, xs = np.empty(nx), np.empty(nx), np.empty(nx)
     ng = max(n_guards, 1)
     g, armed, g_prev = np.empty(ng), np.full(ng, np.nan), np.empty(ng)
+    g_back, g_root = np.empty(ng), np.empty(ng)
     times = np.full(EVENT_WINDOW, -np.inf)
     n_ev, n_steps, n_rej, n_rhs, i_save, i_stop = 0, 0, 0, 0, 0, 0
     status = Status.SUCCESS
@@ -179,58 +218,47 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
                 for r in range(7):
                     acc += K[r, i] * P[r, c]
                 Q[i, c] = acc
-        # events: check guards at interior points of the dense output, then locate the first
+        # events: check guards at interior points of the dense output, then locate the first;
+        # a guard whose magnitude dips between checkpoints is probed at the parabola's vertex
         first, t_event = -1, t_new
         if n_guards > 0:
             g_prev[:] = armed
-            th_lo = 0.0
+            g_back[:] = np.nan
+            th_lo, th_back = 0.0, 0.0
             for ci in range(INTERIOR.shape[0]):
                 th = INTERIOR[ci]
                 dense(th, h, x, Q, xs)
                 guards_at(t + th * h, xs, z, p, mode, t0, x0, hist, n_hist, w, g)
                 for k in range(n_guards):
                     gk, ak = g[k], g_prev[k]
-                    if math.isnan(gk) or math.isnan(ak):
+                    if math.isnan(gk) or math.isnan(ak) or ak == 0.0:
+                        g_back[k], g_prev[k] = ak, gk
                         continue
-                    if ak == 0.0 or (gk != 0.0 and (gk > 0.0) == (ak > 0.0)):
-                        if gk != 0.0:
-                            g_prev[k] = gk
-                        continue
-                    rising = ak < 0.0
-                    if (directions[k] == 1 and not rising) or (directions[k] == -1 and rising):
-                        g_prev[k] = gk
-                        continue
-                    # Illinois on [th_lo, th] of the dense output
                     lo, hi, glo, ghi = th_lo, th, ak, gk
-                    side = 0
-                    for _ in range(ROOT_ITERATIONS):
-                        if (hi - lo) * h <= event_tol or ghi == 0.0:
-                            break
-                        tm = (lo * ghi - hi * glo) / (ghi - glo)
-                        if not (lo < tm < hi):
-                            tm = 0.5 * (lo + hi)
-                        dense(tm, h, x, Q, xs)
-                        guards_at(t + tm * h, xs, z, p, mode, t0, x0, hist, n_hist, w, g)
-                        gm = g[k]
-                        if gm == 0.0:
-                            lo = hi = tm
-                            break
-                        if (gm > 0.0) == (ghi > 0.0):
-                            hi, ghi = tm, gm
-                            if side == 1:
-                                glo *= 0.5
-                            side = 1
-                        else:
-                            lo, glo = tm, gm
-                            if side == -1:
-                                ghi *= 0.5
-                            side = -1
-                    tk = t + hi * h
+                    if gk != 0.0 and (gk > 0.0) == (ak > 0.0):
+                        bk = g_back[k]
+                        crossed = False
+                        if not math.isnan(bk) and abs(ak) < abs(bk) and abs(ak) < abs(gk) and (bk > 0.0) == (ak > 0.0):
+                            tv = vertex(th_back, bk, th_lo, ak, th, gk)
+                            dense(tv, h, x, Q, xs)
+                            guards_at(t + tv * h, xs, z, p, mode, t0, x0, hist, n_hist, w, g_root)
+                            if g_root[k] == 0.0 or (g_root[k] > 0.0) != (ak > 0.0):
+                                lo, glo = (th_back, bk) if tv < th_lo else (th_lo, ak)
+                                hi, ghi, crossed = tv, g_root[k], True
+                        if not crossed:
+                            g_back[k], g_prev[k] = ak, gk
+                            continue
+                    rising = glo < 0.0
+                    if (directions[k] == 1 and not rising) or (directions[k] == -1 and rising):
+                        g_back[k], g_prev[k] = ak, gk
+                        continue
+                    tk = t + h * illinois(k, lo, hi, glo, ghi, t, h, x, Q, z, p, mode, t0, x0, hist, n_hist,
+                                          w, xs, g_root, event_tol)
                     if first < 0 or tk < t_event:
                         first, t_event = k, tk
                 if first >= 0:
                     break
-                th_lo = th
+                th_back, th_lo = th_lo, th
         t_end = t_event if first >= 0 else t_new
         # record the step (up to the event) in the delay history and the outputs
         if n_delays > 0:
@@ -262,7 +290,7 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
                 sample(k_sample, t, x, w[1], z, p, key)
                 k_sample += 1
                 changed = True
-            if i_stop < tstops.shape[0] and t >= tstops[i_stop]:
+            while i_stop < tstops.shape[0] and t >= tstops[i_stop]:
                 i_stop += 1
                 changed = True
             if changed:
@@ -307,4 +335,16 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
             xs[i] = x[i] + nudge * K[0, i]
         guards_at(t + nudge, xs, z, p, mode, t0, x0, hist, n_hist, w, g)
         armed[first] = g[first]
+        # an event that lands on a stop or a sample instant: pass the stop, take the sample
+        while i_stop < tstops.shape[0] and t >= tstops[i_stop]:
+            i_stop += 1
+        if has_sample and t >= t0 + k_sample * sample_period:
+            sample(k_sample, t, x, w[1], z, p, key)
+            k_sample += 1
+            deriv(t, x, z, p, mode, t0, x0, hist, n_hist, w, K[0])
+            n_rhs += 1
+            guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
+            for k in range(n_guards):
+                if k != first and (math.isnan(g[k]) or g[k] != 0.0):
+                    armed[k] = g[k]
     return status, i_save, n_ev, n_steps, n_rej, n_rhs, mode
