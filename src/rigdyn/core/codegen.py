@@ -82,9 +82,11 @@ from rigdyn.errors import Status
 
 # nogil: threads of a process (sweeps, executors) can run kernels side by side. "inline" helpers are
 # left to LLVM's inliner: numba-level inlining made compiling slower and the code no faster.
-jit = numba.njit(cache={cache}, nogil=True)
-inline = numba.njit(cache={cache}, nogil=True)
-parallel = numba.njit(cache={cache}, nogil=True, parallel=True)
+# error_model="numpy": a division by zero gives inf/nan (ending the run as NON_FINITE) instead of a
+# Python exception, whose check in every division made ensemble loops several times slower.
+jit = numba.njit(cache={cache}, nogil=True, error_model="numpy")
+inline = numba.njit(cache={cache}, nogil=True, error_model="numpy")
+parallel = numba.njit(cache={cache}, nogil=True, parallel=True, error_model="numpy")
 """
 
 

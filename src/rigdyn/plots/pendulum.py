@@ -43,15 +43,18 @@ def basin_legend(fig, names) -> None:
 
 def time_history(ax_theta, ax_u, t, theta, t_u, u, *, title: str | None = None, wrap: bool = True) -> None:
     """theta [rad] (wrapped to [-pi, pi) as in the thesis' plots) over t [s], and u [1] below it."""
-    theta = np.asarray(theta)
-    shown = (theta + np.pi) % (2 * np.pi) - np.pi if wrap else theta
-    ax_theta.plot(t, shown, ",", color="tab:red") if wrap else ax_theta.plot(t, shown, color="tab:red", lw=0.8)
+    theta = np.asarray(theta, dtype=float)
+    shown = theta
+    if wrap:  # wrapped to [-pi, pi), the line broken where it wraps round
+        shown = (theta + np.pi) % (2 * np.pi) - np.pi
+        shown = np.where(np.abs(np.diff(shown, prepend=shown[:1])) > np.pi, np.nan, shown)
+    ax_theta.plot(t, shown, color="tab:red", lw=0.6)
     ax_theta.set_ylabel(r"$\theta$ [rad]")
     ax_u.plot(t_u, u, color="tab:blue", lw=0.6)
     ax_u.set_ylabel("u [1]")
     ax_u.set_xlabel("t [s]")
     if title:
-        ax_theta.set_title(title, fontsize=9)
+        ax_theta.set_title(title, fontsize=8)
 
 
 def success_table(ax, rate, low, high, rows, columns, *, title: str | None = None) -> None:

@@ -1,0 +1,155 @@
+"""Shared by the initiation scenarios (Figs 6.4, 6.7, 6.8 and the initiation table): config, run, claims.
+
+Velocity comparison runs twice: with the spec's reading (theta in [-pi, 0): the last speed at theta =
+0, in [0, pi): at pi) and with the speed of the latest passage, which treats both senses of rotation
+alike (the spec's halves use a speed one revolution old when the rotation is anticlockwise).
+
+Initiation of rotation from near rest, controller x forcing frequency x amplitude (spec, Figs 6.4-6.8):
+every controller starts every trial from theta0 ~ U(-0.05, 0.05) rad, theta'0 = 0, at a random forcing
+phase (the same draws for every controller), and succeeds when the last ``window_s`` seconds are a
+period-1 rotation. The table gives each success rate with its 95 % Wilson interval and the mean |u|
+(time average of |u|, u = motor torque / m g l) with its t interval. The thesis' statements checked:
+bang-bang works at 2 Hz and fails at 1.6 Hz, velocity comparison works at both, TDF initiates, and
+the uncontrolled pendulum never rotates from rest.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+import pydantic
+import xarray as xr
+from matplotlib.figure import Figure
+
+from rigdyn.config import Config
+from rigdyn.pendulum import presets
+from rigdyn.pendulum.trials import initiation_study
+from rigdyn.plots import pendulum as plots
+from rigdyn.scenarios.base import Quantity, provenance
+
+__all__ = ["ControllerName", "InitiationConfig", "controller_options", "initiation_metrics", "plot_examples",
+           "run_initiation", "success_name"]
+
+ControllerName = Literal["none", "bang_bang", "bang_bang_orbit", "velocity_comparison",
+                         "velocity_comparison_latest", "velocity_comparison_literal", "tdf", "tdf_literal"]
+
+
+class InitiationConfig(Config):
+    """Initiation trials (SI; p and gains nondimensional as in the thesis)."""
+
+    gamma: pydantic.NonNegativeFloat = 0.03  # nondimensional damping (spec, harmonic studies)
+    motor_limit: pydantic.PositiveFloat = 0.3  # |u| <= limit (spec)
+    bang_bang_gain: pydantic.NonNegativeFloat = 0.3  # k of Eq. 6.5
+    velocity_comparison_gain: pydantic.NonNegativeFloat = 0.3  # k of Eq. 6.7
+    tdf_gain: pydantic.NonNegativeFloat = 0.1  # k of Eq. 6.10
+    orbit_tolerance: pydantic.PositiveFloat = 0.3  # distance for the orbit-matched switch-off [1]
+    tdf_lag: Literal["current", "fixed"] = "current"  # the current forcing period, or fixed_lag_s
+    fixed_lag_s: pydantic.PositiveFloat = 0.5
+    controllers: tuple[ControllerName, ...] = pydantic.Field(
+        ("none", "bang_bang", "bang_bang_orbit", "velocity_comparison", "velocity_comparison_latest", "tdf",
+         "tdf_literal"), min_length=1)
+    frequencies_hz: tuple[pydantic.PositiveFloat, ...] = pydantic.Field((1.6, 2.0, 2.5), min_length=1)
+    p_values: tuple[pydantic.PositiveFloat, ...] = pydantic.Field((0.2, 0.3, 0.5), min_length=1)
+    trials: int = pydantic.Field(40, ge=2, le=100_000)
+    duration_s: pydantic.PositiveFloat = 30.0
+    window_s: pydantic.PositiveFloat = 5.0  # the end of the trial judged for a period-1 rotation
+    save_interval_s: pydantic.PositiveFloat = 0.05  # a multiple of the 1 ms step
+    seed: int = pydantic.Field(20240601, ge=0)
+
+    @pydantic.model_validator(mode="after")
+    def _window_inside(self):
+        if not self.window_s < self.duration_s:
+            raise ValueError(f"window_s ({self.window_s}) must be shorter than duration_s ({self.duration_s})")
+        steps = self.save_interval_s / 1e-3
+        if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
+            raise ValueError(f"save_interval_s ({self.save_interval_s}) must be a multiple of 0.001 s")
+        return self
+
+
+def controller_options(config: InitiationConfig) -> dict:
+    """Per-controller keyword arguments of :func:`rigdyn.pendulum.presets.controller`."""
+    common = {"limit": config.motor_limit}
+    return {
+        "none": common,
+        "bang_bang": common | {"gain": config.bang_bang_gain},
+        "bang_bang_orbit": common | {"gain": config.bang_bang_gain, "orbit_tolerance": config.orbit_tolerance},
+        "velocity_comparison": common | {"gain": config.velocity_comparison_gain},
+        "velocity_comparison_latest": common | {"gain": config.velocity_comparison_gain},
+        "velocity_comparison_literal": common | {"gain": config.velocity_comparison_gain},
+        "tdf": common | {"gain": config.tdf_gain, "lag": config.tdf_lag, "fixed_lag": config.fixed_lag_s},
+        "tdf_literal": common | {"gain": config.tdf_gain, "lag": config.tdf_lag, "fixed_lag": config.fixed_lag_s},
+    }
+
+
+def run_initiation(config: InitiationConfig, *, workers: int, examples: bool) -> xr.Dataset:
+    """The initiation study of ``config`` as a Dataset with provenance."""
+    ds = initiation_study(presets.rig(config.gamma), config.controllers, config.frequencies_hz, config.p_values,
+                          trials=config.trials, duration=config.duration_s, window=config.window_s,
+                          seed=config.seed, save_interval=config.save_interval_s, examples=examples,
+                          options=controller_options(config), workers=workers)
+    return ds.assign_attrs(provenance(config, seed=config.seed))
+
+
+def success_name(controller: str, frequency: float, p: float) -> str:
+    """summary.json name of a success rate: ``success_tdf_f2.0_p0.2``."""
+    return f"success_{controller}_f{frequency:.1f}_p{p:g}"
+
+
+def _claim(controller: str, frequency: float, p: float) -> tuple[str, callable]:
+    """The thesis / acceptance statement for one cell, and how the rate decides it."""
+    if controller == "none":
+        return "the uncontrolled pendulum never starts rotating from rest", lambda r: r == 0
+    if controller in ("tdf", "velocity_comparison", "velocity_comparison_latest"):
+        which = {"tdf": "TDF initiates rotation (Fig 6.8)",
+                 "velocity_comparison": "velocity comparison initiates rotation at 2 and 1.6 Hz (Fig 6.7)",
+                 "velocity_comparison_latest": "velocity comparison, latest-passage speed (a mirror-symmetric "
+                                               "reading of Eq. 6.7, not the spec's), initiates rotation"}[controller]
+        bar = "acceptance: >= 90 % of trials" if p in (0.2, 0.3) else "judged by the same 90 % bar (no thesis number)"
+        return f"{which}; {bar}", lambda r: r >= 0.9
+    if controller == "bang_bang" and np.isclose(frequency, 2.0):
+        return "bang-bang works at 2 Hz (Fig 6.4): success in most trials (>= 50 %)", lambda r: r >= 0.5
+    if controller == "bang_bang" and np.isclose(frequency, 1.6):
+        return "bang-bang fails at 1.6 Hz (Fig 6.4): success in fewer than half the trials", lambda r: r < 0.5
+    return "no thesis statement for this cell: reported, not judged", lambda r: True
+
+
+def initiation_metrics(ds: xr.Dataset) -> dict[str, Quantity]:
+    """Success rates of every cell and the bang-bang frequency comparison."""
+    out: dict[str, Quantity] = {}
+    rate = ds["success_rate"]
+    for c in ds["controller"].values:
+        for f in ds["frequency"].values:
+            for p in ds["p"].values:
+                r = float(rate.sel(controller=c, frequency=f, p=p))
+                claim, decide = _claim(str(c), float(f), float(p))
+                out[success_name(str(c), float(f), float(p))] = Quantity(
+                    None, r, "1", None, claim=claim, ok=bool(np.isfinite(r) and decide(r)))
+    freqs, ps = ds["frequency"].values, ds["p"].values
+    if "bang_bang" in ds["controller"].values and np.isclose(ps, 0.2).any() \
+            and np.isclose(freqs, 2.0).any() and np.isclose(freqs, 1.6).any():
+        at = rate.sel(controller="bang_bang").isel(p=int(np.argmin(np.abs(ps - 0.2))))
+        high = float(at.isel(frequency=int(np.argmin(np.abs(freqs - 2.0)))))
+        low = float(at.isel(frequency=int(np.argmin(np.abs(freqs - 1.6)))))
+        out["bang_bang_success_2hz_minus_1.6hz_p0.2"] = Quantity(
+            None, high - low, "1", None, claim="bang-bang succeeds more often at 2 Hz than at 1.6 Hz (p = 0.2)",
+            ok=high > low)
+    return out
+
+
+def plot_examples(ds: xr.Dataset, title: str) -> Figure:
+    """theta and u of trial 0 for every controller (rows) and case (columns), as in Figs 6.4, 6.7, 6.8."""
+    controllers = [str(c) for c in ds["controller"].values]
+    cases = [(f, p) for f in ds["frequency"].values for p in ds["p"].values]
+    fig = Figure(figsize=(4.8 * len(cases), 2.8 * len(controllers)))
+    axes = np.array(fig.subplots(2 * len(controllers), len(cases), sharex=True, squeeze=False))
+    for i, c in enumerate(controllers):
+        for j, (f, p) in enumerate(cases):
+            sel = ds.sel(controller=c, frequency=f, p=p)
+            rate = float(sel["success_rate"])
+            plots.time_history(axes[2 * i, j], axes[2 * i + 1, j], ds["time"].values, sel["example_theta"].values,
+                               ds["time_u"].values, sel["example_u"].values,
+                               title=f"{c}: {f:g} Hz, p = {p:g} ({rate:.0%} of {ds.sizes['trial']} initiate)")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig
