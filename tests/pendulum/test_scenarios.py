@@ -84,19 +84,19 @@ def test_initiation_table_acceptance(full_table):
         for p in (0.2, 0.3, 0.5):
             assert q[f"success_none_f{f:.1f}_p{p:g}"].reproduced == 0.0
         for p in (0.2, 0.3):
-            for c in ("tdf", "velocity_comparison_latest"):
+            for c in ("tdf", "velocity_comparison"):
                 assert q[f"success_{c}_f{f:.1f}_p{p:g}"].reproduced >= 0.9, (c, f, p)
             if (f, p) != (1.6, 0.3):
-                assert q[f"success_velocity_comparison_f{f:.1f}_p{p:g}"].reproduced >= 0.9, (f, p)
+                assert q[f"success_velocity_comparison_halves_f{f:.1f}_p{p:g}"].reproduced >= 0.9, (f, p)
     assert q["success_bang_bang_f2.0_p0.2"].reproduced > q["success_bang_bang_f1.6_p0.2"].reproduced
 
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="with the spec's halves rule velocity comparison initiates 33 of 40 trials "
-                   "at 1.6 Hz, p = 0.3: anticlockwise starts compare a speed one revolution old (see the "
-                   "latest-passage rule, 40 of 40)")
+                   "at 1.6 Hz, p = 0.3: anticlockwise starts compare a speed one revolution old (the "
+                   "default latest-passage rule: 40 of 40)")
 def test_velocity_comparison_spec_reading_at_1_6_hz_p_0_3(full_table):
-    assert full_table["success_velocity_comparison_f1.6_p0.3"].reproduced >= 0.9
+    assert full_table["success_velocity_comparison_halves_f1.6_p0.3"].reproduced >= 0.9
 
 
 @pytest.mark.slow

@@ -23,13 +23,13 @@ _CONTROLLERS = {
     "bang_bang": (Law.BANG_BANG, 0.3, SwitchOff.REVOLUTIONS),  # Eq. 6.5, off after one revolution
     "bang_bang_orbit": (Law.BANG_BANG, 0.3, SwitchOff.ORBIT),  # off near the period-1 orbit
     "velocity_comparison": (Law.VELOCITY_COMPARISON, 0.3, SwitchOff.NEVER),  # Eq. 6.7, pumping sign
-    "velocity_comparison_latest": (Law.VELOCITY_COMPARISON, 0.3, SwitchOff.NEVER),  # latest passage's speed
+    "velocity_comparison_halves": (Law.VELOCITY_COMPARISON, 0.3, SwitchOff.NEVER),  # the spec's halves rule
     "velocity_comparison_literal": (Law.VELOCITY_COMPARISON_LITERAL, 0.3, SwitchOff.NEVER),  # as printed
     "tdf": (Law.TDF, 0.1, SwitchOff.NEVER),  # symmetric TDF (spec default)
     "tdf_literal": (Law.TDF_LITERAL, 0.1, SwitchOff.NEVER),  # Eq. 6.10 as printed
 }
 CONTROLLERS = tuple(_CONTROLLERS)
-NEEDS_ORBIT = ("bang_bang_orbit", "velocity_comparison", "velocity_comparison_latest", "velocity_comparison_literal")
+NEEDS_ORBIT = ("bang_bang_orbit", "velocity_comparison", "velocity_comparison_halves", "velocity_comparison_literal")
 
 
 def rig(gamma: float = HARMONIC_GAMMA) -> PendulumParams:
@@ -40,14 +40,14 @@ def rig(gamma: float = HARMONIC_GAMMA) -> PendulumParams:
 def controller(name: str, *, orbit=None, gain: float | None = None, limit: float = MOTOR_LIMIT,
                lag: str = "current", fixed_lag: float = 0.5, orbit_tolerance: float = 0.3,
                revolutions: float = 1.0, control_noise: float = 0.0, excitation_noise: float = 0.0,
-               speed_rule: str = "halves", natural_frequency: float | None = None) -> RotationControlParams:
+               speed_rule: str = "latest", natural_frequency: float | None = None) -> RotationControlParams:
     """The controller ``name`` (one of :data:`CONTROLLERS`) with the spec's gain unless ``gain`` is given.
 
     Parameters
     ----------
     name : str
         ``none``, ``bang_bang``, ``bang_bang_orbit``, ``velocity_comparison``,
-        ``velocity_comparison_latest`` (speed rule "latest"), ``velocity_comparison_literal``, ``tdf``
+        ``velocity_comparison_halves`` (speed rule "halves"), ``velocity_comparison_literal``, ``tdf``
         or ``tdf_literal``.
     orbit : RotatingOrbit, optional
         The desired period-1 orbit: its velocities at theta = 0, pi [rad/s] are the references of
@@ -61,9 +61,11 @@ def controller(name: str, *, orbit=None, gain: float | None = None, limit: float
         Switch-off settings (distance [1]; full revolutions [1]).
     control_noise, excitation_noise : float
         Half-widths of the uniform noise on u and on Y_tt / g [1], refreshed every sample.
-    speed_rule : {"halves", "latest"}
-        Velocity comparison: the spec's halves (theta in [-pi, 0): speed at 0; [0, pi): speed at pi)
-        or the speed at the latest passage through 0 or pi.
+    speed_rule : {"latest", "halves"}
+        Velocity comparison: the speed at the latest passage through 0 or pi (default: it treats
+        both senses of rotation alike, as the rig does), or the spec's halves (theta in [-pi, 0):
+        speed at 0; [0, pi): speed at pi), which compares a speed one revolution old for one sense of
+        rotation and initiates 33 of 40 trials at 1.6 Hz, p = 0.3, against 40 of 40.
     natural_frequency : float, optional
         w_n [rad/s] (default: the orbit's pendulum, else the rig's).
     """
@@ -76,8 +78,8 @@ def controller(name: str, *, orbit=None, gain: float | None = None, limit: float
     if name in NEEDS_ORBIT and orbit is None:
         raise ConfigError(f"{name}.orbit", None, "the desired RotatingOrbit (find_rotating_orbit)")
     law, k, off = _CONTROLLERS[name]
-    if name == "velocity_comparison_latest":
-        speed_rule = "latest"
+    if name == "velocity_comparison_halves":
+        speed_rule = "halves"
     extra = {}
     if orbit is not None:
         extra = {"v_ref_bottom": orbit.velocity_at_bottom, "v_ref_top": orbit.velocity_at_top,

@@ -3,8 +3,8 @@
 Every controller starts every trial from theta0 ~ U(-0.05, 0.05) rad, theta'0 = 0, at a random forcing
 phase (the same draws for every controller); a trial succeeds when its last ``window_s`` seconds are a
 period-1 rotation. Success rates come with 95 % Wilson intervals, mean |u| (time average of |u|, u =
-motor torque / m g l) with t intervals. Velocity comparison runs with the spec's halves rule and with
-the latest-passage rule (see :mod:`rigdyn.scenarios._pendulum_trials`).
+motor torque / m g l) with t intervals. Velocity comparison runs with the latest-passage rule (default)
+and with the spec's halves rule (see :mod:`rigdyn.scenarios._pendulum_trials`).
 """
 
 from __future__ import annotations
