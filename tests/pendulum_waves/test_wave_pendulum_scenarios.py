@@ -3,10 +3,9 @@
 import matplotlib
 import numpy as np
 import pytest
-import xarray as xr
 
 from rigdyn.scenarios import registry
-from rigdyn.scenarios.base import check_dataset
+from rigdyn.testing import assert_dataset_roundtrips
 
 matplotlib.use("Agg")
 
@@ -26,9 +25,7 @@ def results():
 @pytest.mark.parametrize("id_", IDS)
 def test_dataset_conventions_and_plot(results, id_, tmp_path):
     scenario, ds, quantities = results[id_]
-    check_dataset(ds)
-    ds.to_netcdf(tmp_path / "out.nc", engine="h5netcdf")
-    xr.testing.assert_allclose(xr.open_dataset(tmp_path / "out.nc", engine="h5netcdf").load(), ds)
+    assert_dataset_roundtrips(ds, tmp_path)
     assert quantities and all(q.ok is not None and q.claim for q in quantities.values())
     scenario.plot(ds)
 

@@ -8,7 +8,7 @@ import xarray as xr
 from rigdyn.execute import Execution, LocalExecutor, run_job
 from rigdyn.pendulum.study import WaveStudyConfig, case_job, case_summary, run_study, wave_case_chunk
 from rigdyn.scenarios import registry
-from rigdyn.scenarios.base import check_dataset
+from rigdyn.testing import assert_dataset_roundtrips
 
 matplotlib.use("Agg")
 
@@ -54,9 +54,7 @@ def study():
 
 def test_fig_6_23_dataset_conventions_metrics_and_plot(study, tmp_path):
     scenario, ds = study
-    check_dataset(ds)
-    ds.to_netcdf(tmp_path / "out.nc", engine="h5netcdf")
-    xr.testing.assert_allclose(xr.open_dataset(tmp_path / "out.nc", engine="h5netcdf").load(), ds)
+    assert_dataset_roundtrips(ds, tmp_path)
     q = scenario.metrics(ds)
     for case in "abcdef":
         for name in ("mean_R_uncontrolled", "mean_R_controlled", "fraction_R_gt_half_uncontrolled",
