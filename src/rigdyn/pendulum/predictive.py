@@ -39,17 +39,14 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from rigdyn.core.fastmath import vsin
 from rigdyn.errors import ConfigError, Status
+from rigdyn.pendulum.lanes import FAST, LANES, RENORMALISE_EVERY, renormalise_lane, step_lanes
 from rigdyn.pendulum.waves import PEAK_FREQUENCY, WAVE_GAMMA, nondimensional_step
 from rigdyn.waves import ScaledWave
 
-__all__ = ["LANES", "GainReading", "PredictiveControl", "WaveRuns", "major_extrema", "phase_error",
+__all__ = ["GainReading", "PredictiveControl", "WaveRuns", "major_extrema", "phase_error",
            "push_torque", "run_wave_pendulums", "smoothing_mask", "wave_schedule"]
 
-LANES = 16  # members per vector block: two AVX-512 or four AVX2 registers of doubles
-RENORMALISE_EVERY = 512  # steps between phasor renormalisations (|z| drifts ~1 ulp per step)
-_FAST = {"contract"}  # FMA contraction only, as in rigdyn.waves.phasor
 _NEVER = np.int64(2**62)
 FREE, PREDICT, PUSH, IDLE = 0, 1, 2, -1
 _SUCCESS, _NON_FINITE = int(Status.SUCCESS), int(Status.NON_FINITE)
@@ -192,7 +189,7 @@ def _trigger(j, y, n, threshold, sign, extreme, where, first, pending, peaks, va
     where[j] = n
 
 
-@numba.njit(cache=True, fastmath=_FAST)
+@numba.njit(cache=True, fastmath=FAST)
 def _schedule_block(amp, freq, phases, lo, hi, h, n_steps, threshold, peaks, valleys, pairs, status):
     """Peak/valley step pairs of members lo..hi-1 (at most LANES), in lockstep, smoothed components only."""
     r = amp.shape[0]
@@ -340,46 +337,6 @@ def major_extrema(y: ArrayLike, threshold: float) -> tuple[NDArray[np.int64], ND
 
 # --- the lane loop ---------------------------------------------------------------------------------------
 
-@numba.njit(cache=True, fastmath=_FAST)
-def _step_lanes(th, om, u, c, s, amp2, rc, rs, gamma, h, f0, fh, f1):
-    """One RK4 step of every lane; y'' at tau, tau + h/2, tau + h from the phasors, rotated twice."""
-    r = amp2.shape[0]
-    for j in range(LANES):
-        f0[j] = 1.0
-        fh[j] = 1.0
-        f1[j] = 1.0
-    for k in range(r):
-        a, cr, sr = amp2[k], rc[k], rs[k]
-        for j in range(LANES):
-            cc, ss = c[k, j], s[k, j]
-            f0[j] -= a * cc
-            c1 = cc * cr - ss * sr
-            s1 = ss * cr + cc * sr
-            fh[j] -= a * c1
-            cn = c1 * cr - s1 * sr
-            sn = s1 * cr + c1 * sr
-            f1[j] -= a * cn
-            c[k, j] = cn
-            s[k, j] = sn
-    half = 0.5 * h
-    sixth = h / 6.0
-    for j in range(LANES):  # f = 1 + y'': theta'' = u - gamma theta' - f sin theta
-        x, v, uj = th[j], om[j], u[j]
-        k1x = v
-        k1v = uj - gamma * v - f0[j] * vsin(x)
-        x2 = x + half * k1x
-        v2 = v + half * k1v
-        k2v = uj - gamma * v2 - fh[j] * vsin(x2)
-        x3 = x + half * v2
-        v3 = v + half * k2v
-        k3v = uj - gamma * v3 - fh[j] * vsin(x3)
-        x4 = x + h * v3
-        v4 = v + h * k3v
-        k4v = uj - gamma * v4 - f1[j] * vsin(x4)
-        th[j] = x + sixth * (k1x + 2.0 * v2 + 2.0 * v3 + v4)
-        om[j] = v + sixth * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
-
-
 @numba.njit(cache=True)
 def _record(slot, n, every, j, th, om, u, c, amp2, rec):
     """Write lane j's (theta, theta', u, y'') at step n into its record slot (a re-run overwrites)."""
@@ -437,7 +394,7 @@ def _run_group(lo, hi, task_member, task_control, task_record, phases, x0, peaks
                           n_steps, every, th, om, u, c, s, n, nxt, task, mode, pair, used, count, amp2, rec)
             active += 1
     while active > 0:
-        _step_lanes(th, om, u, c, s, amp2, rc, rs, gamma, h, f0, fh, f1)
+        step_lanes(th, om, u, c, s, amp2, rc, rs, gamma, h, f0, fh, f1)
         for j in range(LANES):
             n[j] += 1
             if n[j] != nxt[j]:
@@ -447,10 +404,7 @@ def _run_group(lo, hi, task_member, task_control, task_record, phases, x0, peaks
             slot = task_record[t]
             nn = n[j]
             if nn % RENORMALISE_EVERY == 0:
-                for k in range(r):
-                    g = 1.5 - 0.5 * (c[k, j] * c[k, j] + s[k, j] * s[k, j])
-                    c[k, j] *= g
-                    s[k, j] *= g
+                renormalise_lane(c, s, j)
             _record(slot, nn, every, j, th, om, u, c, amp2, rec)
             if nn == n_steps:
                 count[j, 2] += nn
@@ -555,7 +509,8 @@ class WaveRuns:
     effort : ndarray, shape (members,)
         Time average of |u| [1] of the controlled run.
     pushes, decisions, major_peaks : ndarray of int, shape (members,)
-        Pushes applied, predictions evaluated (valleys reached), peak/valley pairs in the schedule.
+        Pushes applied, predictions evaluated (valleys reached), peak/valley pairs in the schedule
+        (0 when no controlled variant ran: the schedule is then not computed).
     steps : ndarray of int, shape (members, 2)
         RK4 steps integrated per variant, predictions and re-runs included.
     status : ndarray of int, shape (members, 2)
@@ -652,8 +607,12 @@ def run_wave_pendulums(
         raise ConfigError("record", record, f"row indices in [0, {members})")
     wn = wave.natural_frequency
     h, n_steps = nondimensional_step(step_s, duration_s, wn)
-    peaks, valleys, pairs = wave_schedule(wave, phi, control, step_tau=h, n_steps=n_steps,
-                                          peak_frequency=peak_frequency)
+    if 1 in variants:
+        peaks, valleys, pairs = wave_schedule(wave, phi, control, step_tau=h, n_steps=n_steps,
+                                              peak_frequency=peak_frequency)
+    else:  # uncontrolled lanes never look at the schedule: skip the pass over the wave
+        peaks = valleys = np.zeros((members, 0), np.int64)
+        pairs = np.zeros(members, np.int64)
     nu, b = wave.components.frequency, wave.components.amplitude
     amp2 = np.ascontiguousarray(b * nu**2)
     rc, rs = np.cos(0.5 * h * nu), np.sin(0.5 * h * nu)

@@ -2,8 +2,8 @@
 
 Initial states (theta, theta') on a grid at forcing phase 0 are labelled clockwise rotation,
 anticlockwise rotation, period-2 oscillation, hanging rest or other from stroboscopic samples at the
-end of the run (:mod:`rigdyn.analysis.rotation`, on the ensemble engine via
-:mod:`rigdyn.analysis.basins`). The printed p = 0.005 and 0.02 give no rotation in the scaling of
+end of the run (:mod:`rigdyn.analysis.rotation`, on the vector-lane engine via
+:mod:`rigdyn.pendulum.basins`). The printed p = 0.005 and 0.02 give no rotation in the scaling of
 Eq. 6.3 (spec): the period-1 rotation exists only above the fold of its branch, found here by
 pseudo-arclength continuation of the Newton-shooting orbit from p = 0.2 downwards (the rotation
 threshold). The figure's structure is reproduced at p = 0.08 and 0.2. Velocities are SI [rad/s] in
@@ -19,12 +19,13 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.analysis.basins import basins_of_attraction, mirror_agreement
-from rigdyn.analysis.rotation import MOTION_NAMES, Motion, classify_motion, motion_features
+from rigdyn.analysis.basins import mirror_agreement
+from rigdyn.analysis.rotation import MOTION_NAMES, Motion
 from rigdyn.config import Config
 from rigdyn.errors import ConfigError
 from rigdyn.pendulum import presets
-from rigdyn.pendulum.model import OMEGA, THETA, PendulumRigParams, harmonic_forcing, initial_state, pendulum_system
+from rigdyn.pendulum.basins import pendulum_basins
+from rigdyn.pendulum.model import harmonic_forcing
 from rigdyn.pendulum.orbits import continue_in_p, find_rotating_orbit
 from rigdyn.plots import pendulum as plots
 from rigdyn.scenarios.base import Quantity, provenance
@@ -88,15 +89,10 @@ def basins_dataset(config: BasinsConfig, *, workers: int) -> xr.Dataset:
     labels, fractions, orbit_points = [], [], []
     for p in config.p_values:
         forcing = harmonic_forcing(p, w=config.w, pendulum=pendulum)
-        period = 1.0 / forcing.frequency
         # grid axes: velocity first (rows of the picture), then theta
-        basins = basins_of_attraction(
-            pendulum_system(pendulum, forcing), initial_state(0.0, 0.0, forcing), {OMEGA: velocity_nd * w_n, THETA: theta},
-            (0.0, config.periods * period), period / config.steps_per_period,
-            featurize=lambda t, x: motion_features(x[..., THETA], x[..., OMEGA], w_n),
-            group=lambda f: classify_motion(f, rest_amplitude=config.rest_amplitude),
-            names=MOTION_NAMES, save_every=config.steps_per_period, record=config.record + 1,
-            params=PendulumRigParams(pendulum, forcing).to_array(), workers=workers, extend=config.extend)
+        basins = pendulum_basins(pendulum, forcing, theta, velocity_nd * w_n, periods=config.periods,
+                                 steps_per_period=config.steps_per_period, record=config.record + 1,
+                                 rest_amplitude=config.rest_amplitude, extend=config.extend, workers=workers)
         labels.append(basins.labels)
         fractions.append([basins.fraction(k) for k in range(-1, len(MOTION_NAMES))])
         orbit_points.append(_stable_orbit(pendulum, forcing, p, branch))
