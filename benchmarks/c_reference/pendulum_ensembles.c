@@ -4,14 +4,18 @@
  * innermost so the compiler vectorises across members, OpenMP over blocks.
  *
  *   W1: wave-excited pendulum  theta'' + gamma theta' + (1 + y''(tau)) sin theta = 0,
- *       y''(tau) = -sum_k a_k nu_k^2 cos(nu_k tau + phi_k), phases random per member, evaluated with
- *       phasor recurrences (rotate exp(i nu_k h/2) twice per step); output R = |dtheta| / (2 * tau_end).
+ *       y''(tau) = -sum_k A_k cos(nu_k tau + phi_k), phases per member, evaluated with phasor
+ *       recurrences (rotate exp(i nu_k h/2) twice per step); output R = |dtheta| / (2 * tau_end).
+ *       The wave and the members' phases and initial states come from a file written by the caller,
+ *       so both engines integrate the same members.
  *   W2: basins of the harmonically excited pendulum, y'' = -p cos(w tau), grid of initial states,
- *       output a label from the mean angular velocity over the last periods (+1, -1, 0).
+ *       output a label from the mean angular velocity over the last 10 periods (+1, -1, 0).
  *
  * Build: gcc -O3 -march=native -fopenmp pendulum_ensembles.c -o pendulum_ensembles -lm
- * Usage: pendulum_ensembles w1 MEMBERS STEPS | pendulum_ensembles w2 GRID PERIODS STEPS_PER_PERIOD
- * Prints: seconds and a checksum line.
+ * Usage: pendulum_ensembles w1 INPUT OUTPUT | pendulum_ensembles w2 GRID PERIODS STEPS_PER_PERIOD OUTPUT
+ *   INPUT (doubles): members, r, steps, tau_end, gamma, A[r], nu[r], then per member theta0, theta'0, phi[r]
+ *   OUTPUT (doubles): R (W1) or the label (W2) per member
+ * Prints: seconds (the integration alone, not the file I/O).
  */
 #include <math.h>
 #include <omp.h>
@@ -47,22 +51,12 @@ static inline double vsin(double x) {
   return (ki & 1) ? -s : s;
 }
 
-static uint64_t mix(uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-static double unit(uint64_t key, uint64_t stream) {
-  return (mix(key ^ mix(stream * 0xD1B54A32D192ED03ULL)) >> 11) * (1.0 / 9007199254740992.0);
-}
-
-static double w1(int members, long steps, double *out) {
-  const int r = 10;
-  const double gamma = 0.01, tau_end = 600.0, h = tau_end / steps;
-  double a[MAXR], nu[MAXR], ch[MAXR], sh[MAXR];
-  for (int k = 0; k < r; k++) { /* a fixed multi-sine around nu = 2, total amplitude ~ 0.2 */
-    nu[k] = 2.0 * (1.0 + 0.4 * k / (r - 1.0));
-    a[k] = 0.2 / r / (nu[k] * nu[k]);
+static double w1(int members, int r, long steps, double tau_end, double gamma, const double *a2,
+                 const double *nu, const double *x0, double *out) {
+  const double h = tau_end / steps;
+  const int stride = 2 + r;
+  double ch[MAXR], sh[MAXR];
+  for (int k = 0; k < r; k++) {
     ch[k] = cos(0.5 * h * nu[k]);
     sh[k] = sin(0.5 * h * nu[k]);
   }
@@ -72,13 +66,13 @@ static double w1(int members, long steps, double *out) {
   for (int b = 0; b < blocks; b++) {
     double th[BLOCK], om[BLOCK], th0[BLOCK], cr[MAXR][BLOCK], ci[MAXR][BLOCK];
     for (int j = 0; j < BLOCK; j++) {
-      uint64_t key = mix(0x1234ULL + b * BLOCK + j);
-      th[j] = th0[j] = M_PI * (2.0 * unit(key, 0) - 1.0);
-      om[j] = 2.0 * (2.0 * unit(key, 1) - 1.0);
+      int m = b * BLOCK + j < members ? b * BLOCK + j : members - 1;
+      const double *row = x0 + (size_t)m * stride;
+      th[j] = th0[j] = row[0];
+      om[j] = row[1];
       for (int k = 0; k < r; k++) {
-        double phi = 2.0 * M_PI * unit(key, 2 + k);
-        cr[k][j] = cos(phi);
-        ci[k][j] = sin(phi);
+        cr[k][j] = cos(row[2 + k]);
+        ci[k][j] = sin(row[2 + k]);
       }
     }
     for (long n = 0; n < steps; n++) {
@@ -86,7 +80,7 @@ static double w1(int members, long steps, double *out) {
 #pragma omp simd
       for (int j = 0; j < BLOCK; j++) f0[j] = fh[j] = f1[j] = 0.0;
       for (int k = 0; k < r; k++) {
-        double c2 = a[k] * nu[k] * nu[k];
+        double c2 = a2[k];
 #pragma omp simd
         for (int j = 0; j < BLOCK; j++) {
           double c = cr[k][j], s = ci[k][j];
@@ -99,6 +93,14 @@ static double w1(int members, long steps, double *out) {
           ci[k][j] = sn;
         }
       }
+      if ((n + 1) % 512 == 0) /* renormalise the phasors, as rigdyn does */
+        for (int k = 0; k < r; k++)
+#pragma omp simd
+          for (int j = 0; j < BLOCK; j++) {
+            double g = 1.5 - 0.5 * (cr[k][j] * cr[k][j] + ci[k][j] * ci[k][j]);
+            cr[k][j] *= g;
+            ci[k][j] *= g;
+          }
 #pragma omp simd
       for (int j = 0; j < BLOCK; j++) {
         double x = th[j], v = om[j];
@@ -132,6 +134,7 @@ static double w2(int grid, int periods, int per_period, double *out) {
       int m = b * BLOCK + j < members ? b * BLOCK + j : members - 1;
       th[j] = -M_PI + 2.0 * M_PI * (m % grid + 0.5) / grid;
       om[j] = -3.0 + 6.0 * (m / grid + 0.5) / grid;
+      mark[j] = th[j];
     }
     double c = 1.0, s = 0.0; /* cos(w tau), sin(w tau), shared by the block */
     for (long n = 0; n < steps; n++) {
@@ -165,23 +168,52 @@ static double w2(int grid, int periods, int per_period, double *out) {
   return omp_get_wtime() - start;
 }
 
+static double *read_doubles(const char *path, size_t *count) {
+  FILE *f = fopen(path, "rb");
+  if (!f) return NULL;
+  fseek(f, 0, SEEK_END);
+  long bytes = ftell(f);
+  fseek(f, 0, SEEK_SET);
+  double *data = malloc(bytes);
+  *count = fread(data, sizeof(double), bytes / sizeof(double), f);
+  fclose(f);
+  return data;
+}
+
+static int write_doubles(const char *path, const double *data, size_t count) {
+  FILE *f = fopen(path, "wb");
+  if (!f) return 1;
+  size_t written = fwrite(data, sizeof(double), count, f);
+  fclose(f);
+  return written != count;
+}
+
 int main(int argc, char **argv) {
-  if (argc < 4) {
-    fprintf(stderr, "usage: %s w1 MEMBERS STEPS | w2 GRID PERIODS STEPS_PER_PERIOD\n", argv[0]);
-    return 2;
-  }
-  double seconds, sum = 0.0;
-  if (strcmp(argv[1], "w1") == 0) {
-    int members = atoi(argv[2]);
+  double seconds;
+  if (argc == 4 && strcmp(argv[1], "w1") == 0) {
+    size_t count;
+    double *in = read_doubles(argv[2], &count);
+    if (!in || count < 5) {
+      fprintf(stderr, "w1: cannot read the input file %s\n", argv[2]);
+      return 2;
+    }
+    int members = (int)in[0], r = (int)in[1];
+    if (r < 1 || r > MAXR || count != 5 + 2 * (size_t)r + (size_t)members * (2 + r)) {
+      fprintf(stderr, "w1: input file %s has %zu doubles, not the layout in the header comment\n", argv[2], count);
+      return 2;
+    }
     double *out = calloc(members, sizeof(double));
-    seconds = w1(members, atol(argv[3]), out);
-    for (int i = 0; i < members; i++) sum += out[i];
-  } else {
+    seconds = w1(members, r, (long)in[2], in[3], in[4], in + 5, in + 5 + r, in + 5 + 2 * r, out);
+    if (write_doubles(argv[3], out, members)) return 2;
+  } else if (argc == 6 && strcmp(argv[1], "w2") == 0) {
     int grid = atoi(argv[2]);
     double *out = calloc((size_t)grid * grid, sizeof(double));
-    seconds = w2(grid, atoi(argv[3]), argc > 4 ? atoi(argv[4]) : 100, out);
-    for (int i = 0; i < grid * grid; i++) sum += fabs(out[i]);
+    seconds = w2(grid, atoi(argv[3]), atoi(argv[4]), out);
+    if (write_doubles(argv[5], out, (size_t)grid * grid)) return 2;
+  } else {
+    fprintf(stderr, "usage: %s w1 INPUT OUTPUT | w2 GRID PERIODS STEPS_PER_PERIOD OUTPUT\n", argv[0]);
+    return 2;
   }
-  printf("seconds %.6f\nchecksum %.6f\n", seconds, sum);
+  printf("seconds %.6f\n", seconds);
   return 0;
 }

@@ -97,3 +97,17 @@ def test_ramped_forcing_is_refused():
     forcing = harmonic_forcing(0.2, w=2.0, pendulum=pendulum, ramp_down=5.0, low_frequency=1.0)
     with pytest.raises(ConfigError, match="forcing"):
         pendulum_basins(pendulum, forcing, [0.0], [0.0], periods=10, steps_per_period=10, record=4)
+
+
+def test_one_forcing_for_all_lanes_gives_the_per_lane_numbers():
+    """Members sharing their phases run on one set of phasors per block; the arithmetic is the same."""
+    rng = np.random.default_rng(8)
+    n = LANES + 3
+    x0 = np.column_stack([rng.uniform(-math.pi, math.pi, n), rng.uniform(-2, 2, n)])
+    phases = np.full((n, 2), 0.4)
+    kwargs = dict(gamma=0.01, step=0.02, n_steps=2000, every=100, samples=3)
+    shared = strobe_lanes(x0, [0.2, 0.05], [2.0, 2.7], phases, **kwargs)
+    phases[-1] = 1.0  # one member with its own wave: every block runs per-lane phasors
+    per_lane = strobe_lanes(x0, [0.2, 0.05], [2.0, 2.7], phases, **kwargs)
+    assert np.array_equal(shared[:-1], per_lane[:-1])
+    assert not np.array_equal(shared[-1], per_lane[-1])

@@ -37,17 +37,18 @@ RENORMALISE_EVERY = 512  # steps between phasor renormalisations (|z| drifts ~1 
 FAST = {"contract"}  # FMA contraction only, as in rigdyn.waves.phasor: no reassociation
 
 
-@numba.njit(cache=True, fastmath=FAST)
-def step_lanes(th, om, u, c, s, amp2, rc, rs, gamma, h, f0, fh, f1):
-    """One RK4 step of every lane; 1 + y'' at tau, tau + h/2, tau + h from the phasors, rotated twice."""
-    r = amp2.shape[0]
-    for j in range(LANES):
+@numba.njit(cache=True, fastmath=FAST, inline="always")
+def advance_forcing(c, s, amp2, rc, rs, f0, fh, f1):
+    """1 + y'' at tau, tau + h/2, tau + h into f0, fh, f1 for the c.shape[1] phasor columns, and the
+    phasors rotated twice (to tau + h)."""
+    r, width = c.shape
+    for j in range(width):
         f0[j] = 1.0
         fh[j] = 1.0
         f1[j] = 1.0
     for k in range(r):
         a, cr, sr = amp2[k], rc[k], rs[k]
-        for j in range(LANES):
+        for j in range(width):
             cc, ss = c[k, j], s[k, j]
             f0[j] -= a * cc
             c1 = cc * cr - ss * sr
@@ -58,23 +59,43 @@ def step_lanes(th, om, u, c, s, amp2, rc, rs, gamma, h, f0, fh, f1):
             f1[j] -= a * cn
             c[k, j] = cn
             s[k, j] = sn
+
+
+@numba.njit(cache=True, fastmath=FAST, inline="always")
+def rk4_lane(x, v, u, gamma, h, f0, fh, f1):
+    """One RK4 step of theta'' = u - gamma theta' - f sin theta from (x, v), with f = 1 + y'' = f0, fh,
+    f1 at the step's start, middle and end; returns the new (theta, theta')."""
     half = 0.5 * h
+    k1v = u - gamma * v - f0 * vsin(x)
+    x2 = x + half * v
+    v2 = v + half * k1v
+    k2v = u - gamma * v2 - fh * vsin(x2)
+    x3 = x + half * v2
+    v3 = v + half * k2v
+    k3v = u - gamma * v3 - fh * vsin(x3)
+    x4 = x + h * v3
+    v4 = v + h * k3v
+    k4v = u - gamma * v4 - f1 * vsin(x4)
     sixth = h / 6.0
-    for j in range(LANES):  # f = 1 + y'': theta'' = u - gamma theta' - f sin theta
-        x, v, uj = th[j], om[j], u[j]
-        k1x = v
-        k1v = uj - gamma * v - f0[j] * vsin(x)
-        x2 = x + half * k1x
-        v2 = v + half * k1v
-        k2v = uj - gamma * v2 - fh[j] * vsin(x2)
-        x3 = x + half * v2
-        v3 = v + half * k2v
-        k3v = uj - gamma * v3 - fh[j] * vsin(x3)
-        x4 = x + h * v3
-        v4 = v + h * k3v
-        k4v = uj - gamma * v4 - f1[j] * vsin(x4)
-        th[j] = x + sixth * (k1x + 2.0 * v2 + 2.0 * v3 + v4)
-        om[j] = v + sixth * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+    return x + sixth * (v + 2.0 * v2 + 2.0 * v3 + v4), v + sixth * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+
+
+@numba.njit(cache=True, fastmath=FAST, inline="always")
+def step_lanes(th, om, u, c, s, amp2, rc, rs, gamma, h, f0, fh, f1):
+    """One RK4 step of every lane, each lane with its own phasors (c, s of shape (r, LANES))."""
+    advance_forcing(c, s, amp2, rc, rs, f0, fh, f1)
+    for j in range(LANES):
+        th[j], om[j] = rk4_lane(th[j], om[j], u[j], gamma, h, f0[j], fh[j], f1[j])
+
+
+@numba.njit(cache=True, fastmath=FAST, inline="always")
+def step_lanes_shared(th, om, u, c, s, amp2, rc, rs, gamma, h, f0, fh, f1):
+    """One RK4 step of every lane under one forcing (c, s of shape (r, 1)): the phasors are rotated
+    once for the block, with the same arithmetic as per lane, so the numbers are the same."""
+    advance_forcing(c, s, amp2, rc, rs, f0, fh, f1)
+    a, b, e = f0[0], fh[0], f1[0]  # scalars, so the lane loop reads no array the forcing wrote
+    for j in range(LANES):
+        th[j], om[j] = rk4_lane(th[j], om[j], u[j], gamma, h, a, b, e)
 
 
 @numba.njit(cache=True)  # no contraction: the same rounding as the predictive loop had inline
@@ -86,40 +107,57 @@ def renormalise_lane(c, s, j):
         s[k, j] *= g
 
 
-@numba.njit(cache=True, nogil=True)
-def _strobe_block(lo, hi, x0, phases, amp2, rc, rs, gamma, h, n_steps, every, first, out):
+@numba.njit(cache=True, nogil=True, fastmath=FAST)
+def _strobe_block(lo, hi, x0, phases, shared, amp2, rc, rs, gamma, h, n_steps, every, first, out):
     """Members lo..hi-1 (at most LANES; the last one repeated to fill the block) for n_steps steps,
-    writing the state at steps first, first + every, ... into out[member, slot]."""
+    writing the state at steps first, first + every, ... into out[member, slot]. ``shared``: every
+    member has the phases of row 0, so one set of phasors serves the block."""
     r = amp2.shape[0]
+    width = 1 if shared else LANES
     th, om, u = np.zeros(LANES), np.zeros(LANES), np.zeros(LANES)
-    c, s = np.zeros((r, LANES)), np.zeros((r, LANES))
+    c, s = np.zeros((r, width)), np.zeros((r, width))
     f0, fh, f1 = np.zeros(LANES), np.zeros(LANES), np.zeros(LANES)
     for j in range(LANES):
         m = min(lo + j, hi - 1)
         th[j], om[j] = x0[m, 0], x0[m, 1]
+    for j in range(width):
+        m = 0 if shared else min(lo + j, hi - 1)
         for k in range(r):
             c[k, j] = math.cos(phases[m, k])
             s[k, j] = math.sin(phases[m, k])
     slot = 0
-    for n in range(n_steps + 1):
-        if n > 0:
-            step_lanes(th, om, u, c, s, amp2, rc, rs, gamma, h, f0, fh, f1)
-            if n % RENORMALISE_EVERY == 0:
-                for j in range(LANES):
-                    renormalise_lane(c, s, j)
+    n = 0
+    while True:
         if n >= first and (n - first) % every == 0:
             for j in range(hi - lo):
                 out[lo + j, slot, 0] = th[j]
                 out[lo + j, slot, 1] = om[j]
             slot += 1
+        if n == n_steps:
+            break
+        # run without checks up to the next renormalisation, stroboscopic sample or the end
+        stop = min(n_steps, (n // RENORMALISE_EVERY + 1) * RENORMALISE_EVERY)
+        if stop > first:
+            stop = min(stop, first + ((max(n, first - 1) - first) // every + 1) * every)
+        if shared:
+            for _ in range(n, stop):
+                step_lanes_shared(th, om, u, c, s, amp2, rc, rs, gamma, h, f0, fh, f1)
+        else:
+            for _ in range(n, stop):
+                step_lanes(th, om, u, c, s, amp2, rc, rs, gamma, h, f0, fh, f1)
+        n = stop
+        if n % RENORMALISE_EVERY == 0:
+            for j in range(width):
+                renormalise_lane(c, s, j)
 
 
 @numba.njit(cache=True, parallel=True)
-def _strobe_all(x0, phases, amp2, rc, rs, gamma, h, n_steps, every, first, out):
+def _strobe_all(x0, phases, shared, amp2, rc, rs, gamma, h, n_steps, every, first, out):
     members = x0.shape[0]
     for b in numba.prange((members + LANES - 1) // LANES):
         lo = b * LANES
-        _strobe_block(lo, min(members, lo + LANES), x0, phases, amp2, rc, rs, gamma, h, n_steps, every, first, out)
+        _strobe_block(lo, min(members, lo + LANES), x0, phases, shared, amp2, rc, rs, gamma, h, n_steps, every,
+                      first, out)
 
 
 def strobe_lanes(
@@ -182,10 +220,11 @@ def strobe_lanes(
         raise ConfigError("samples", samples, f"at most {int(n_steps) // int(every) + 1} with every = {every}")
     rc, rs = np.cos(0.5 * step * nu), np.sin(0.5 * step * nu)
     out = np.full((members, int(samples), 2), np.nan)
+    shared = bool(np.all(phi == phi[:1]))  # e.g. basins: one forcing for all members
     previous = numba.get_num_threads()
     numba.set_num_threads(max(1, min(int(workers or previous), numba.config.NUMBA_NUM_THREADS)))
     try:
-        _strobe_all(x0, phi, amp2, rc, rs, float(gamma), float(step), int(n_steps), int(every), first, out)
+        _strobe_all(x0, phi, shared, amp2, rc, rs, float(gamma), float(step), int(n_steps), int(every), first, out)
     finally:
         numba.set_num_threads(previous)
     return out

@@ -363,7 +363,7 @@ def _next_event(n, n_steps, every, slot, mode, pair, pairs, peaks, valleys):
     return nxt
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, fastmath=FAST)  # FAST: the inlined lane step keeps its contraction
 def _run_group(lo, hi, task_member, task_control, task_record, phases, x0, peaks, valleys, pairs, amp2, rc,
                rs, gamma, h, n_steps, ctl, every, theta_end, velocity_end, effort, pushes, decisions, steps,
                status, rec, log, log_count):

@@ -1,0 +1,500 @@
+"""rigdyn's ensemble workloads W1-W5 against a scipy loop and a hand-written C reference, in one run.
+
+    python benchmarks/run.py [--quick] [--only W1,W2] [--workers N] [--json FILE] [--scaling]
+
+Each measurement runs in a process of its own, so its peak memory (the process' maximum resident set)
+is its own. Per workload the table gives wall time, trajectory-steps (RK4 steps of all members, or
+the integrator's sweep steps for W4), steps per second, compile time (the first call of the same
+kernels on a tiny input, timed apart; with numba's cache warm it is the cache load) and the ratio of
+each reference's wall time to rigdyn's.
+
+References
+  scipy   what a user would write: ``solve_ivp`` (RK45) one member at a time, at tolerances that
+          give the fixed-step engine's accuracy or better; always a subset, extrapolated linearly to
+          the workload (said in the table).
+  C       ``c_reference/pendulum_ensembles.c``, compiled here with ``gcc -O3 -march=native -fopenmp``:
+          RK4 over structure-of-arrays members, members innermost, phasor recurrences for the
+          multi-sine forcing; it integrates the same members (W1 reads rigdyn's waves, phases and
+          initial states from a file) and the agreement of the outputs is printed. Skipped, with a
+          message, where no gcc exists. There is no C reference for W3-W5 (event-driven, delayed and
+          controlled runs are what rigdyn is for, not what a hand loop does).
+
+Workloads (full size; ``--quick`` shrinks every one to seconds, for CI: nothing is asserted)
+  W1  wave-excited pendulum, 1000 members, Table 6.1 case c wave (r = 10), 100 000 RK4 steps on
+      tau in [0, 600], random phases and initial states, output R per member;
+  W2  basins of the harmonically excited pendulum (gamma = 0.01, w = 2, p = 0.2), 200 x 200 grid,
+      100 periods x 100 steps, a label per member;
+  W3  the full Fig. 6.23 study through ``rigdyn reproduce fig6.23``;
+  W4  the Table 5.3 rotor sweep through ``rigdyn reproduce table5.3``;
+  W5  2-DOF drill-string with the delayed sliding-mode controller, 1000 members over (w_d, lambda),
+      90 s at dt = 1 ms.
+
+``--scaling`` adds W1's throughput at 250 ... 16 000 members and with 1 and 2 threads.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+WORKLOADS = ("W1", "W2", "W3", "W4", "W5")
+SIZES = {
+    "full": {"W1": {"members": 1000, "steps": 100_000}, "W2": {"grid": 200, "periods": 100},
+             "W5": {"members": 1000, "duration": 90.0}},
+    "quick": {"W1": {"members": 64, "steps": 5_000}, "W2": {"grid": 24, "periods": 20},
+              "W5": {"members": 16, "duration": 3.0}},
+}
+W1_TAU = 600.0  # tau span of the full W1; quick runs keep its step h = 0.006
+W2_STEPS_PER_PERIOD, W2_RECORD = 100, 17
+SCIPY_MEMBERS = {"full": 2, "quick": 1}
+
+
+# --- W1: wave-excited pendulum ----------------------------------------------------------------------------
+
+def w1_inputs(members: int, steps: int) -> dict:
+    """The case c wave (b_k, nu_k), step and members' phases and initial states (rigdyn's seeded draws)."""
+    from rigdyn.pendulum.study import WaveStudyConfig
+    from rigdyn.pendulum.waves import initial_states, member_phases
+
+    wave = WaveStudyConfig().case_config("c").wave()
+    index = np.arange(members)
+    h = W1_TAU / SIZES["full"]["W1"]["steps"]
+    return {"wave": wave, "phases": member_phases(0, index, wave.components.components),
+            "x0": initial_states(0, index), "h": h, "steps": steps}
+
+
+def w1_rigdyn(members: int, steps: int, workers: int | None) -> dict:
+    from rigdyn.pendulum.predictive import run_wave_pendulums
+
+    inputs = w1_inputs(members, steps)
+    wave, wn = inputs["wave"], inputs["wave"].natural_frequency
+    step_s = inputs["h"] / wn
+
+    def run(rows):
+        return run_wave_pendulums(wave, inputs["phases"][rows], inputs["x0"][rows], step_s=step_s,
+                                  duration_s=steps * step_s, variants=(0,), workers=workers)
+
+    start = time.perf_counter()
+    run(slice(0, 2))
+    compile_s = time.perf_counter() - start
+    start = time.perf_counter()
+    runs = run(slice(None))
+    wall = time.perf_counter() - start
+    return {"wall_s": wall, "compile_s": compile_s, "steps": members * steps,
+            "output": runs.rotation[:, 0].tolist()}
+
+
+def nondimensional_wave_rhs(gamma: float, amp2: np.ndarray, nu: np.ndarray, phi: np.ndarray):
+    def rhs(tau, s):
+        return [s[1], -gamma * s[1] - (1.0 - np.dot(amp2, np.cos(nu * tau + phi))) * math.sin(s[0])]
+    return rhs
+
+
+def w1_scipy(members: int, steps: int, size: str) -> dict:
+    from scipy.integrate import solve_ivp
+
+    from rigdyn.pendulum.waves import WAVE_GAMMA
+
+    inputs = w1_inputs(SCIPY_MEMBERS[size], steps)
+    c = inputs["wave"].components
+    amp2 = c.amplitude * c.frequency**2
+    tau_end = steps * inputs["h"]
+    start = time.perf_counter()
+    rotation = []
+    for phi, x in zip(inputs["phases"], inputs["x0"]):
+        sol = solve_ivp(nondimensional_wave_rhs(WAVE_GAMMA, amp2, c.frequency, phi), (0.0, tau_end), x,
+                        rtol=1e-8, atol=1e-10, t_eval=[tau_end])
+        rotation.append(abs(sol.y[0, -1] - x[0]) / (2.0 * tau_end))
+    per_member = (time.perf_counter() - start) / len(rotation)
+    return {"wall_s": per_member * members, "steps": members * steps, "extrapolated_from": len(rotation),
+            "output": rotation}
+
+
+def w1_c_input(members: int, steps: int, path: Path) -> dict:
+    """Write W1's members in the C reference's input layout (see its header comment)."""
+    from rigdyn.pendulum.waves import WAVE_GAMMA
+
+    inputs = w1_inputs(members, steps)
+    c = inputs["wave"].components
+    header = [members, c.components, steps, steps * inputs["h"], WAVE_GAMMA]
+    rows = np.column_stack([inputs["x0"], inputs["phases"]])
+    data = np.concatenate([header, c.amplitude * c.frequency**2, c.frequency, rows.ravel()])
+    data.astype(np.float64).tofile(path)
+    return {"path": str(path)}
+
+
+def w1_c(binary: Path, members: int, steps: int, workers: int, work: Path) -> dict:
+    # the input is written by a child process: the parent stays small, and a forked process' peak
+    # memory counts what it had before exec
+    made = measure("W1:c_input", "quick", None, ["--members", str(members), "--steps", str(steps), "--path",
+                                                   str(work / "w1_in.bin")])
+    if "error" in made:
+        return made
+    result = run_c(binary, ["w1", str(work / "w1_in.bin"), str(work / "w1_out.bin")], workers)
+    result["output"] = np.fromfile(work / "w1_out.bin").tolist()
+    result["steps"] = members * steps
+    return result
+
+
+# --- W2: basins -------------------------------------------------------------------------------------------
+
+def w2_grid(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """theta [rad] and theta' [1] at the cell centres (the C reference's grid)."""
+    theta = -math.pi + (np.arange(n) + 0.5) * 2 * math.pi / n
+    return theta, 3.0 * (-1 + (2 * np.arange(n) + 1) / n)
+
+
+def w2_sense(labels: np.ndarray) -> np.ndarray:
+    """+1 anticlockwise, -1 clockwise, 0 anything else (the C reference's label)."""
+    from rigdyn.analysis.rotation import Motion
+
+    return np.where(labels == Motion.ANTICLOCKWISE, 1, np.where(labels == Motion.CLOCKWISE, -1, 0))
+
+
+def w2_rigdyn(grid: int, periods: int, workers: int | None) -> dict:
+    from rigdyn.pendulum import presets
+    from rigdyn.pendulum.basins import pendulum_basins
+    from rigdyn.pendulum.model import harmonic_forcing
+
+    pendulum = presets.rig(0.01)
+    forcing = harmonic_forcing(0.2, w=2.0, pendulum=pendulum)
+    theta, velocity = w2_grid(grid)
+
+    def run(t, v, n_periods):
+        return pendulum_basins(pendulum, forcing, t, v * pendulum.natural_frequency, periods=n_periods,
+                               steps_per_period=W2_STEPS_PER_PERIOD, record=W2_RECORD, workers=workers)
+
+    start = time.perf_counter()
+    run(theta[:2], velocity[:2], W2_RECORD)
+    compile_s = time.perf_counter() - start
+    start = time.perf_counter()
+    basins = run(theta, velocity, periods)
+    wall = time.perf_counter() - start
+    return {"wall_s": wall, "compile_s": compile_s, "steps": grid * grid * periods * W2_STEPS_PER_PERIOD,
+            "output": w2_sense(basins.labels).ravel().tolist()}
+
+
+def w2_scipy(grid: int, periods: int, size: str) -> dict:
+    from pendulum_basins import scipy_loop
+
+    theta, velocity = w2_grid(grid)
+    picks = np.random.default_rng(0).choice(grid * grid, size=SCIPY_MEMBERS[size], replace=False)
+    rows, cols = np.unravel_index(picks, (grid, grid))
+    labels, per_member = scipy_loop(np.column_stack([theta[cols], velocity[rows]]), 0.2, periods)
+    return {"wall_s": per_member * grid * grid, "steps": grid * grid * periods * W2_STEPS_PER_PERIOD,
+            "extrapolated_from": len(picks), "output": w2_sense(labels).tolist(), "members": picks.tolist()}
+
+
+def w2_c(binary: Path, grid: int, periods: int, workers: int, work: Path) -> dict:
+    result = run_c(binary, ["w2", str(grid), str(periods), str(W2_STEPS_PER_PERIOD), str(work / "w2_out.bin")],
+                   workers)
+    result["output"] = np.fromfile(work / "w2_out.bin").astype(int).tolist()
+    result["steps"] = grid * grid * periods * W2_STEPS_PER_PERIOD
+    return result
+
+
+# --- W3, W4, W5: through the scenarios and the rig benchmarks ------------------------------------------------
+
+def w3_rigdyn(size: str, workers: int | None) -> dict:
+    """``rigdyn reproduce fig6.23`` in this process after a tiny study that compiles or loads its kernels."""
+    import xarray as xr
+
+    from rigdyn.cli import cli
+    from rigdyn.pendulum.study import WaveStudyConfig, run_study
+
+    start = time.perf_counter()
+    run_study(WaveStudyConfig(realisations=2, duration_s=0.1, examples=0, bootstrap=10), workers=workers)
+    compile_s = time.perf_counter() - start
+    out = Path(tempfile.mkdtemp(prefix="rigdyn-w3-"))
+    argv = ["reproduce", "fig6.23", "--out", str(out)] + (["--quick"] if size == "quick" else [])
+    argv += ["--workers", str(workers)] if workers else []
+    start = time.perf_counter()
+    try:
+        cli.main(argv, standalone_mode=False)
+    finally:
+        wall = time.perf_counter() - start
+    with xr.open_dataset(out / "fig6.23.nc") as ds:
+        steps = int(ds["steps"].sum())
+        mean_r = ds["mean_R"].sel(statistic="estimate").values.tolist()
+    shutil.rmtree(out, ignore_errors=True)
+    return {"wall_s": wall, "compile_s": compile_s, "steps": steps, "output": mean_r}
+
+
+def w3_scipy(size: str) -> dict:
+    from wave_study import scipy_seconds
+
+    from rigdyn.pendulum.study import CASES
+    from rigdyn.scenarios import registry
+
+    scenario = registry.get("fig6.23")
+    study = scenario.quick_config() if size == "quick" else scenario.Config()
+    if size == "quick":  # a short stretch of one trajectory per case, extrapolated to the run length
+        study = study.model_copy(update={"duration_s": 2.0})
+    total = 0.0
+    for case in CASES:
+        per, _ = scipy_seconds(study, case, SCIPY_MEMBERS[size], 1e-8)
+        length = (scenario.quick_config() if size == "quick" else scenario.Config()).duration_s / study.duration_s
+        total += per * length * study.realisations * 2  # uncontrolled and controlled, predictions not counted
+    return {"wall_s": total, "steps": None, "extrapolated_from": SCIPY_MEMBERS[size] * len(CASES),
+            "note": "uncontrolled solve per trajectory x 2 (predictions not counted: a lower bound)"}
+
+
+def w4_rigdyn(size: str, workers: int | None) -> dict:
+    from rotor_sweep import run_w4
+
+    result = run_w4(size == "quick")
+    return {"wall_s": result["wall_s"], "compile_s": result["compile_s"], "steps": result["steps"],
+            "output": result["result"], "unit": "sweep steps"}
+
+
+def w4_scipy(size: str) -> dict:
+    from rotor_sweep import one_step_times
+
+    from rigdyn.scenarios import registry
+    from rigdyn.scenarios.rotor_fig5_14 import grid
+
+    scenario = registry.get("table5.3")
+    config = scenario.quick_config() if size == "quick" else scenario.Config()
+    speeds = [82.3] if size == "quick" else [75.0, 82.3, 84.5]
+    rows = one_step_times(speeds, config)
+    n_steps = 2 * grid(config.segments).size
+    per_step = sum(r[2] for r in rows) / len(rows)
+    return {"wall_s": per_step * n_steps, "steps": n_steps, "extrapolated_from": len(rows), "unit": "sweep steps"}
+
+
+def w5_rigdyn(members: int, duration: float, workers: int | None) -> dict:
+    from drill_ensemble import run_w5
+
+    result = run_w5(members, duration, workers)
+    return {"wall_s": result["wall_s"], "compile_s": result["compile_s"], "steps": result["member_steps"],
+            "output": np.asarray(result["result"]).tolist()}
+
+
+def w5_scipy(members: int, duration: float, size: str) -> dict:
+    from drill_ensemble import grid, scipy_member
+
+    settings = grid(*member_grid(members))
+    picks = np.linspace(0, len(settings) - 1, SCIPY_MEMBERS[size]).round().astype(int)
+    start = time.perf_counter()
+    out = [scipy_member(*settings[i], duration) for i in picks]
+    per_member = (time.perf_counter() - start) / len(picks)
+    return {"wall_s": per_member * len(settings), "steps": int(round(len(settings) * duration / 1e-3)),
+            "extrapolated_from": len(picks), "output": out}
+
+
+def member_grid(members: int) -> tuple[int, int]:
+    """(speeds, gains) of W5's grid: 1000 = 40 x 25; smaller sizes as square as the count allows."""
+    if members == 1000:
+        return 40, 25
+    speeds = max(1, int(math.sqrt(members)))
+    return speeds, max(1, members // speeds)
+
+
+# --- running and reporting ------------------------------------------------------------------------------------
+
+def run_c(binary: Path, args: list[str], workers: int) -> dict:
+    """Run the C reference; its own timing of the integration, and its peak memory (an upper bound:
+    what the small parent had at fork counts too)."""
+    env = dict(os.environ, OMP_NUM_THREADS=str(workers))
+    start = time.perf_counter()
+    proc = subprocess.Popen([str(binary), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True)
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - start
+    stdout, stderr = proc.stdout.read(), proc.stderr.read()
+    if status != 0:
+        raise RuntimeError(f"C reference {' '.join(args[:1])} failed: {stderr.strip()}")
+    seconds = float(stdout.split()[1])
+    return {"wall_s": seconds, "process_s": wall, "peak_mb": usage.ru_maxrss / 1024}
+
+
+def build_c(work: Path) -> tuple[Path | None, str]:
+    """The compiled C reference, or None and why not."""
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        return None, "C reference skipped: no gcc on this machine"
+    binary = work / "pendulum_ensembles"
+    cmd = [gcc, "-O3", "-march=native", "-fopenmp", str(HERE / "c_reference" / "pendulum_ensembles.c"), "-o",
+           str(binary), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        return None, f"C reference skipped: gcc failed ({proc.stderr.strip().splitlines()[-1:]})"
+    return binary, "C reference: " + " ".join(cmd[:4])
+
+
+def child(task: str, size: str, workers: int | None, path: str | None = None) -> dict:
+    """One measurement (run in its own process by :func:`measure`)."""
+    workload, engine = task.split(":")
+    s = SIZES[size]
+    if engine == "c_input":
+        return w1_c_input(**s["W1"], path=Path(path))
+    if workload == "W1":
+        return w1_rigdyn(**s["W1"], workers=workers) if engine == "rigdyn" else w1_scipy(**s["W1"], size=size)
+    if workload == "W2":
+        return w2_rigdyn(**s["W2"], workers=workers) if engine == "rigdyn" else w2_scipy(**s["W2"], size=size)
+    if workload == "W3":
+        return w3_rigdyn(size, workers) if engine == "rigdyn" else w3_scipy(size)
+    if workload == "W4":
+        return w4_rigdyn(size, workers) if engine == "rigdyn" else w4_scipy(size)
+    if workload == "W5":
+        return w5_rigdyn(**s["W5"], workers=workers) if engine == "rigdyn" else w5_scipy(**s["W5"], size=size)
+    raise ValueError(task)
+
+
+def peak_memory_mb() -> float:
+    """This process' peak resident memory [MB] since exec (VmHWM; ru_maxrss where /proc is missing)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def measure(task: str, size: str, workers: int | None, extra: list[str] = ()) -> dict:
+    """Run ``child(task)`` in a fresh interpreter; its JSON result, with its peak memory [MB]."""
+    cmd = [sys.executable, __file__, "--child", task, "--size", size, *extra]
+    if workers:
+        cmd += ["--workers", str(workers)]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        return {"error": (proc.stderr.strip().splitlines() or ["no output"])[-1]}
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def agreement(workload: str, rigdyn: dict, other: dict) -> str:
+    """How well a reference's outputs match rigdyn's on the members both ran."""
+    if "output" not in rigdyn or "output" not in other or workload not in ("W1", "W2", "W5"):
+        return ""
+    ours = np.asarray(rigdyn["output"], dtype=float)
+    if workload == "W2" and "members" in other:
+        ours = ours[np.asarray(other["members"])]
+    theirs = np.asarray(other["output"], dtype=float)
+    ours = ours[: theirs.size]
+    if workload == "W2":
+        return f"labels agree on {np.mean(ours == theirs):.1%} of {theirs.size}"
+    diff = np.abs(ours - theirs)
+    return (f"|dR| median {np.median(diff):.1e}, {np.mean(diff < 1e-6):.0%} of {theirs.size} within 1e-6"
+            if workload == "W1" else f"|d p-p| max {diff.max():.1e} rad/s over {theirs.size}")
+
+
+def fmt(value, spec):
+    return format(value, spec) if isinstance(value, (int, float)) and value is not None else "-"
+
+
+def print_table(rows: list[dict]) -> None:
+    head = (f"{'load':4} {'engine':7} {'wall [s]':>9} {'compile':>8} {'steps':>10} {'steps/s':>9} "
+            f"{'peak MB':>8} {'vs rigdyn':>9}  note")
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        ratio = r.get("ratio")
+        rate = r["steps"] / r["wall_s"] if r.get("steps") and r.get("wall_s") else None
+        note = r.get("note", "")
+        if r.get("extrapolated_from"):
+            note = f"extrapolated from {r['extrapolated_from']} {'members' if r['workload'] != 'W4' else 'steps'}; " + note
+        print(f"{r['workload']:4} {r['engine']:7} {fmt(r.get('wall_s'), '9.2f')} {fmt(r.get('compile_s'), '8.2f')} "
+              f"{fmt(r.get('steps'), '10.3g')} {fmt(rate, '9.3g')} {fmt(r.get('peak_mb'), '8.0f')} "
+              f"{fmt(ratio, '9.2f')}  {note}")
+
+
+def scaling(size: str) -> None:
+    """W1 throughput against members (2 threads) and threads (1000 members)."""
+    steps = 2_000 if size == "quick" else 10_000
+    counts = (250, 1000) if size == "quick" else (250, 1000, 4000, 16000)
+    print(f"\nW1 scaling ({steps} steps per member):")
+    rates = {}
+    for members in counts:
+        r = measure("W1:rigdyn", size, 2, ["--members", str(members), "--steps", str(steps)])
+        rates[members] = members * steps / r["wall_s"]
+        print(f"  {members:6d} members, 2 threads: {rates[members] / 1e6:8.1f} M steps/s")
+    best = max(rates.values())
+    print(f"  slowest / fastest throughput: {min(rates.values()) / best:.2f}")
+    one = measure("W1:rigdyn", size, 1, ["--members", "1000", "--steps", str(steps)])
+    two = measure("W1:rigdyn", size, 2, ["--members", "1000", "--steps", str(steps)])
+    print(f"  1000 members: 1 thread {one['wall_s']:.2f} s, 2 threads {two['wall_s']:.2f} s, "
+          f"speed-up {one['wall_s'] / two['wall_s']:.2f}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="tiny sizes (a smoke run; timings mean little)")
+    parser.add_argument("--only", default=",".join(WORKLOADS), help="comma-separated workloads, e.g. W1,W2")
+    parser.add_argument("--workers", type=int, default=None, help="threads (default: numba's, all cores)")
+    parser.add_argument("--json", type=Path, default=None, help="also write every measurement here")
+    parser.add_argument("--scaling", action="store_true", help="W1 against members and threads")
+    parser.add_argument("--child", help=argparse.SUPPRESS)
+    parser.add_argument("--size", default="full", help=argparse.SUPPRESS)
+    parser.add_argument("--members", type=int, help=argparse.SUPPRESS)
+    parser.add_argument("--steps", type=int, help=argparse.SUPPRESS)
+    parser.add_argument("--path", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child:
+        if args.members:
+            SIZES[args.size]["W1"] = {"members": args.members, "steps": args.steps}
+        result = child(args.child, args.size, args.workers, args.path)
+        result["peak_mb"] = peak_memory_mb()
+        print(json.dumps(result))
+        return
+    size = "quick" if args.quick else "full"
+    selected = [w.strip().upper() for w in args.only.split(",") if w.strip()]
+    unknown = sorted(set(selected) - set(WORKLOADS))
+    if unknown:
+        parser.error(f"--only: got {','.join(unknown)}; allowed: {','.join(WORKLOADS)}")
+    workers = args.workers or os.cpu_count()
+    work = Path(tempfile.mkdtemp(prefix="rigdyn-bench-"))
+    binary, c_message = build_c(work)
+    print(f"rigdyn benchmarks ({size} sizes), {workers} threads, {os.cpu_count()} cores; {c_message}\n")
+    rows = []
+    for workload in selected:
+        ours = measure(f"{workload}:rigdyn", size, workers)
+        ours.update(workload=workload, engine="rigdyn")
+        rows.append(ours)
+        if "error" in ours:
+            ours["note"] = "failed: " + ours["error"]
+            continue
+        refs = [measure(f"{workload}:scipy", size, workers)]
+        refs[0]["engine"] = "scipy"
+        if workload in ("W1", "W2") and binary is not None:
+            s = SIZES[size][workload]
+            c = (w1_c(binary, s["members"], s["steps"], workers, work) if workload == "W1"
+                 else w2_c(binary, s["grid"], s["periods"], workers, work))
+            c["engine"] = "C"
+            refs.append(c)
+        for ref in refs:
+            ref["workload"] = workload
+            if "error" in ref:
+                ref["note"] = "failed: " + ref["error"]
+            else:
+                ref["ratio"] = ref["wall_s"] / ours["wall_s"]
+                ref["note"] = "; ".join(x for x in (ref.get("note", ""), agreement(workload, ours, ref)) if x)
+            rows.append(ref)
+    print_table(rows)
+    print("\nvs rigdyn: the reference's wall time over rigdyn's (above 1: rigdyn is faster). Compile: the "
+          "first call on a tiny input (numba cache load when warm).")
+    if args.scaling:
+        scaling(size)
+    if args.json:
+        for r in rows:
+            r.pop("output", None)
+        args.json.write_text(json.dumps(rows, indent=1) + "\n")
+    shutil.rmtree(work, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
