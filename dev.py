@@ -1,7 +1,7 @@
 """Set up a virtual environment and run rigdyn's main job or its tests.
 
     python3 dev.py reproduce [ARGS...]   # rigdyn reproduce ARGS (default: every scenario)
-    python3 dev.py test                  # the test suite, then `rigdyn reproduce --quick`
+    python3 dev.py test                  # the test suite, `rigdyn reproduce --quick`, the benchmark smoke
 
 Only Python (>= 3.11) and pip are needed: the script creates `.venv` beside itself on first use
 and installs rigdyn into it (editable, with the test extra).
@@ -44,7 +44,11 @@ def main(argv: list[str]) -> int:
     status = run("python", "-m", "pytest", "-q", *argv[1:])
     if status not in (0, 5):  # 5: pytest collected no test
         return status
-    return run("rigdyn", "reproduce", "--quick", "--out", str(ROOT / "rigdyn-out" / "quick"))
+    status = run("rigdyn", "reproduce", "--quick", "--out", str(ROOT / "rigdyn-out" / "quick"))
+    if status != 0:
+        return status
+    # the benchmark runner at tiny sizes: it must run and print its table (timings mean nothing here)
+    return run("python", str(ROOT / "benchmarks" / "run.py"), "--quick")
 
 
 if __name__ == "__main__":

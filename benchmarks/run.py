@@ -29,7 +29,8 @@ Workloads (full size; ``--quick`` shrinks every one to seconds, for CI: nothing 
   W5  2-DOF drill-string with the delayed sliding-mode controller, 1000 members over (w_d, lambda),
       90 s at dt = 1 ms.
 
-``--scaling`` adds W1's throughput at 250 ... 16 000 members and with 1 and 2 threads.
+``--scaling`` adds W1's throughput at 250 ... 16 000 members and with 1 and 2 threads; ``--compile``
+times ``rigdyn reproduce --quick`` with empty and with warm kernel caches (several minutes).
 """
 
 from __future__ import annotations
@@ -431,13 +432,36 @@ def scaling(size: str) -> None:
           f"speed-up {one['wall_s'] / two['wall_s']:.2f}")
 
 
-def main() -> None:
+def compile_times() -> None:
+    """``rigdyn reproduce --quick`` with empty kernel caches, then again with them warm: the difference
+    is what compiling every kernel the scenarios need costs; the warm run bounds the cache loads."""
+    cache = Path(tempfile.mkdtemp(prefix="rigdyn-cache-"))
+    env = dict(os.environ, RIGDYN_KERNEL_DIR=str(cache / "kernels"), NUMBA_CACHE_DIR=str(cache / "numba"))
+    seconds = []
+    for _ in ("cold", "warm"):
+        out = cache / "out"
+        start = time.perf_counter()
+        proc = subprocess.run([sys.executable, "-m", "rigdyn", "reproduce", "--quick", "--out", str(out)], env=env,
+                              capture_output=True, text=True)
+        seconds.append(time.perf_counter() - start)
+        shutil.rmtree(out, ignore_errors=True)
+        if proc.returncode != 0:
+            print(f"\ncompile times: rigdyn reproduce --quick failed: {proc.stderr.strip().splitlines()[-1:]}")
+            break
+    else:
+        print(f"\nrigdyn reproduce --quick: cold caches {seconds[0]:.1f} s, warm {seconds[1]:.1f} s; compiling "
+              f"every kernel it needs: {seconds[0] - seconds[1]:.1f} s")
+    shutil.rmtree(cache, ignore_errors=True)
+
+
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="tiny sizes (a smoke run; timings mean little)")
     parser.add_argument("--only", default=",".join(WORKLOADS), help="comma-separated workloads, e.g. W1,W2")
     parser.add_argument("--workers", type=int, default=None, help="threads (default: numba's, all cores)")
     parser.add_argument("--json", type=Path, default=None, help="also write every measurement here")
     parser.add_argument("--scaling", action="store_true", help="W1 against members and threads")
+    parser.add_argument("--compile", action="store_true", help="time rigdyn reproduce --quick cold and warm")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     parser.add_argument("--size", default="full", help=argparse.SUPPRESS)
     parser.add_argument("--members", type=int, help=argparse.SUPPRESS)
@@ -450,7 +474,7 @@ def main() -> None:
         result = child(args.child, args.size, args.workers, args.path)
         result["peak_mb"] = peak_memory_mb()
         print(json.dumps(result))
-        return
+        return 0
     size = "quick" if args.quick else "full"
     selected = [w.strip().upper() for w in args.only.split(",") if w.strip()]
     unknown = sorted(set(selected) - set(WORKLOADS))
@@ -489,12 +513,18 @@ def main() -> None:
           "first call on a tiny input (numba cache load when warm).")
     if args.scaling:
         scaling(size)
+    if args.compile:
+        compile_times()
     if args.json:
         for r in rows:
             r.pop("output", None)
         args.json.write_text(json.dumps(rows, indent=1) + "\n")
     shutil.rmtree(work, ignore_errors=True)
+    failed = [f"{r['workload']}:{r['engine']}" for r in rows if "error" in r]
+    if failed:
+        print(f"\nfailed: {', '.join(failed)}", file=sys.stderr)
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
