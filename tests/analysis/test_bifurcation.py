@@ -2,7 +2,7 @@
 Lyapunov exponents, parallel ranges."""
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numba
 import numpy as np
@@ -170,3 +170,57 @@ def test_bad_input_raises_config_error():
         sweep(system, "omega", [1.0], linear_steady, options=SweepOptions(classify_states=("y",)))
     with pytest.raises(ConfigError, match="n_ranges"):
         sweep(system, "omega", [1.0], linear_steady, n_ranges=0)
+
+
+SETTLING = SweepOptions(transient_periods=150, sampling_periods=20, max_period=4, points_per_period=8,
+                        settle_atol=1e-9, impact_guards=("crossing",), contact_modes=("free",))
+
+
+def test_settled_steps_record_what_the_full_procedure_records():
+    """Steps that settle on their cycle early report the classification, counts and samples of the full
+    transient and window: the cycle repeated, to within settle_atol."""
+    amplitude = abs(1.0 / complex(1 - 0.8 ** 2, 2 * 0.05 * 0.8))
+    system = forced(ForcedParams(level=0.5 * amplitude))
+    values = np.linspace(0.78, 0.82, 5)
+    full = sweep(system, "omega", values, linear_steady, options=replace(SETTLING, settle_atol=None))
+    settled = sweep(system, "omega", values, linear_steady, options=SETTLING)
+    assert np.all(settled.transient < SETTLING.transient_periods) and np.all(settled.sampled == 1)
+    assert np.all(full.transient == SETTLING.transient_periods)
+    assert np.all(full.sampled == SETTLING.sampling_periods)
+    assert np.array_equal(settled.kind, full.kind) and np.all(settled.kind == ResponseKind.IMPACTING)
+    assert np.array_equal(settled.period, full.period) and np.array_equal(settled.n_events, full.n_events)
+    assert np.array_equal(settled.n_impacts, full.n_impacts) and np.all(settled.n_impacts == 20)
+    assert np.allclose(settled.samples, full.samples, rtol=0, atol=10 * SETTLING.settle_atol)
+    assert np.allclose(settled.x_final, full.x_final, rtol=0, atol=10 * SETTLING.settle_atol)
+    assert np.array_equal(settled.contact_fraction, full.contact_fraction)
+
+
+def test_a_chaotic_step_runs_the_full_transient_and_a_periodic_one_settles():
+    opts = SweepOptions(transient_periods=200, sampling_periods=48, max_period=8, points_per_period=4,
+                        angles=("theta",), lyapunov_periods=150, lyapunov_threshold=0.02, settle_atol=1e-9)
+    pendulum = driven_pendulum(DrivenPendulumParams(damping=0.5, drive_amplitude=1.5))
+    chaotic = sweep(pendulum, "drive_amplitude", [1.5], np.array([0.1, 0.0]), frequency="drive_frequency", options=opts)
+    assert chaotic.kind[0] == ResponseKind.CHAOTIC and chaotic.transient[0] == 200 and chaotic.sampled[0] == 48
+    periodic = sweep(pendulum, "drive_amplitude", [0.9], np.array([0.1, 0.0]), frequency="drive_frequency",
+                     options=opts)
+    assert periodic.kind[0] == ResponseKind.NO_IMPACT and periodic.period[0] == 1
+    assert periodic.transient[0] < 200 and periodic.sampled[0] == 1
+
+
+def constant_exponent(system, x0, period, n_iterates, **kw):
+    """A stand-in Lyapunov estimator (module level, so that sweeps can pickle it)."""
+    return 0.5
+
+
+def test_the_lyapunov_estimator_is_the_options_and_only_for_non_periodic_steps():
+    opts = SweepOptions(transient_periods=200, sampling_periods=48, max_period=8, points_per_period=4,
+                        angles=("theta",), lyapunov_periods=10, lyapunov_estimator=constant_exponent)
+    pendulum = driven_pendulum(DrivenPendulumParams(damping=0.5, drive_amplitude=1.5))
+    result = sweep(pendulum, "drive_amplitude", [1.5, 0.9], np.array([0.1, 0.0]), frequency="drive_frequency",
+                   options=opts)
+    assert result.kind[0] == ResponseKind.CHAOTIC and result.lyapunov[0] == 0.5
+    assert result.kind[1] == ResponseKind.NO_IMPACT and np.isnan(result.lyapunov[1])
+    with pytest.raises(ConfigError, match="lyapunov_estimator"):
+        SweepOptions(lyapunov_estimator=0.5)
+    with pytest.raises(ConfigError, match="settle_atol"):
+        SweepOptions(settle_atol=0.0)

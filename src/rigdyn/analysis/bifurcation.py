@@ -12,6 +12,11 @@ step continues from the final state (time restarts at 0, so the section phase is
 the system must therefore be periodic in t with the forcing period and keep no absolute times in its
 state). Runs of equal classification are the response *windows* of the sweep.
 
+Most of a sweep's steps settle on a cycle long before ``transient_periods``: with
+``SweepOptions.settle_atol`` the transient ends once the stroboscopic samples have settled, and one
+cycle of the orbit stands for the sampling window, so a settled step costs its settling time plus one
+cycle instead of the whole transient and window. Steps that do not settle are integrated in full.
+
 A sweep can be split into ranges run in parallel (processes): each range is seeded by ``seed(params)``
 at ``lead_in`` steps before its first value and continues from there, so ranges after the first follow
 the serial sweep only where the attractor they reach is the same one.
@@ -29,6 +34,7 @@ import pickle
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import xarray as xr
@@ -36,6 +42,7 @@ import xarray as xr
 from rigdyn.analysis.periodicity import classify_period
 from rigdyn.core.system import System, Variable
 from rigdyn.errors import ConfigError
+from rigdyn.integrate.solution import Solution
 from rigdyn.integrate.solve import solve
 
 __all__ = ["Observables", "ResponseKind", "SweepOptions", "SweepResult", "Window", "response_windows",
@@ -109,6 +116,32 @@ class SweepOptions:
         |lambda| per iterate below which a non-periodic step is quasi-periodic; above: chaotic.
     lyapunov_d0 : float
         Size of the Benettin perturbation in the scaled classified states.
+    lyapunov_estimator : callable, optional
+        ``f(system, x0, period, n_iterates, *, mode0, z0, states, scales, d0, max_step) -> lambda``, a
+        drop-in for :func:`stroboscopic_lyapunov` (the default), e.g. a rig's twin system that integrates
+        both copies in one compiled call (:data:`rigdyn.rotor.twin.ROTOR_TWIN`); picklable (module
+        level) for parallel sweeps. If it also has a method ``window(system, x0, period, periods, *,
+        save_at, mode0, z0, states, scales, d0, rtol, atol, max_step, event_tol) -> (Solution, lambda)``
+        that integrates a sampling window together with the estimate over it, and ``lyapunov_periods
+        == sampling_periods``, steps that did not settle (see ``settle_atol``) take their window and
+        their exponent from that one run (the exponent over the window instead of after it).
+    settle_atol : float, optional
+        Ends the transient early once the orbit has settled on a cycle (None: never, every step
+        integrates ``transient_periods`` and samples ``sampling_periods``). The transient runs in chunks;
+        after each, the last ``settle_samples`` stroboscopic samples are classified: they have settled
+        when they repeat with the classification's period n (n <= settle_samples // 2) to within
+        ``settle_atol`` (scaled, like ``classify_atol``; well below it) while every shorter period
+        misses ``classify_atol`` by a margin, so the rest of the transient could not change the
+        classification. One more cycle (n periods) is then integrated with dense output, padded by
+        fewer than n periods on each side so that it has the phase of the full procedure's window and
+        the step ends on the same point of the cycle (the next step starts where it would have); when
+        it continues the pattern, it is the step's sampling window: the ``sampling_periods`` samples,
+        event counts, contact fraction and observable maxima are those of that cycle repeated (exact
+        for the counts, to within ``settle_atol`` for the samples). Non-settling steps (chaotic,
+        quasi-periodic, slowly converging or period > settle_samples // 2) run the full transient and
+        window, as without this option.
+    settle_samples : int
+        Samples in the settle test (>= 4).
     """
 
     transient_periods: int = 300
@@ -128,8 +161,17 @@ class SweepOptions:
     lyapunov_periods: int = 0
     lyapunov_threshold: float = 0.01
     lyapunov_d0: float = 1e-7
+    lyapunov_estimator: Callable | None = None
+    settle_atol: float | None = None
+    settle_samples: int = 16
 
     def __post_init__(self) -> None:
+        if self.lyapunov_estimator is not None and not callable(self.lyapunov_estimator):
+            raise ConfigError("SweepOptions.lyapunov_estimator", self.lyapunov_estimator, "a function or None")
+        if self.settle_atol is not None and not (self.settle_atol > 0 and math.isfinite(self.settle_atol)):
+            raise ConfigError("SweepOptions.settle_atol", self.settle_atol, "a number > 0 or None")
+        if int(self.settle_samples) != self.settle_samples or self.settle_samples < 4:
+            raise ConfigError("SweepOptions.settle_samples", self.settle_samples, "an integer >= 4")
         for name in ("transient_periods", "lyapunov_periods"):
             if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 0:
                 raise ConfigError(f"SweepOptions.{name}", getattr(self, name), "an integer >= 0")
@@ -225,6 +267,12 @@ class SweepResult:
         State at the end of each step (the seed of the next one).
     range_index : array (n,)
         Which parallel range computed the step.
+    transient : array (n,)
+        Forcing periods integrated before the sampling window (``transient_periods`` unless the step
+        settled early, see ``SweepOptions.settle_atol``).
+    sampled : array (n,)
+        Forcing periods integrated in the sampling window: ``sampling_periods``, or the one cycle that
+        stands for them in a settled step.
     """
 
     system: System
@@ -248,6 +296,8 @@ class SweepResult:
     mode_final: np.ndarray
     z_final: np.ndarray
     range_index: np.ndarray
+    transient: np.ndarray
+    sampled: np.ndarray
     observables: tuple[Variable, ...] = field(default=())
 
     def windows(self) -> list[Window]:
@@ -278,6 +328,9 @@ class SweepResult:
             "status": _var(st, self.status, "1", "integration status code (rigdyn.errors.Status)"),
             "mode_final": _var(st, self.mode_final, "1", "mode at the end of the step"),
             "range_index": _var(st, self.range_index, "1", "parallel range of the step"),
+            "transient_periods": _var(st, self.transient, "1", "forcing periods integrated before the sampling window"),
+            "sampled_periods": _var(st, self.sampled, "1",
+                                    "forcing periods integrated in the sampling window (one cycle if settled)"),
         }
         for k, g in enumerate(self.system.guards):
             data[f"n_{g.name}"] = _var(st, self.n_events[:, k], "1", f"{g.name} events in the sampling window")
@@ -293,7 +346,9 @@ class SweepResult:
         attrs = {"direction": self.direction, "transient_periods": o.transient_periods,
                  "sampling_periods": o.sampling_periods, "rtol": o.rtol, "atol": o.atol,
                  "max_step": o.max_step if math.isfinite(o.max_step) else -1.0, "event_tol": o.event_tol,
-                 "classify_atol": o.classify_atol, "max_period": o.max_period}
+                 "classify_atol": o.classify_atol, "max_period": o.max_period,
+                 "settle_atol": o.settle_atol if o.settle_atol is not None else -1.0,
+                 "settle_samples": o.settle_samples}
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
@@ -399,77 +454,280 @@ def _kind(periodic: bool, n_impacts: int, contact_fraction: float) -> ResponseKi
     return ResponseKind.UNCLASSIFIED
 
 
-def _step(system: System, params, x, mode, z, frequency, options: SweepOptions, idx, scales, angles,
-          observables: Observables | None) -> dict:
-    """Integrate, sample and classify one sweep step."""
-    o = options
-    sysp = system.with_params(params)
-    T = 2 * math.pi / _frequency_of(params, frequency)
-    ppp = o.points_per_period
-    k = np.arange(o.transient_periods * ppp, (o.transient_periods + o.sampling_periods) * ppp + 1)
-    save = T * k / ppp
-    t_end = T * (o.transient_periods + o.sampling_periods)
-    save[-1] = t_end
-    sol = solve(sysp, x, (0.0, t_end), save_at=save, mode0=mode, z0=z, rtol=o.rtol, atol=o.atol,
-                max_step=o.max_step, event_tol=o.event_tol)
+# A settled cycle's shorter periods must miss classify_atol by this factor: the rest of the transient
+# (a few settle_atol, far below classify_atol) cannot then bring one of them within the tolerance.
+SETTLE_MARGIN = 2.0
+# Transient chunks (forcing periods) between settle tests: at least this many, and growing with the
+# periods integrated since the first chunk, so that a step that does not settle costs few calls.
+SETTLE_CHUNK = 8
+SETTLE_GROWTH = 3  # a later chunk is at least 1/SETTLE_GROWTH of the periods since the first
+# The first chunk of a step is this fraction of the previous step's transient: neighbouring steps
+# settle alike, and a hint that is too long shrinks geometrically from step to step.
+SETTLE_HINT = 0.75
+
+
+class _State(NamedTuple):
+    """Where a step is: continuous state, mode name and discrete state."""
+
+    x: np.ndarray
+    mode: str | None
+    z: np.ndarray | None
+
+
+@dataclass(frozen=True)
+class _Step:
+    """What every step of a range shares: the system, the options and what the classification reads."""
+
+    system: System
+    options: SweepOptions
+    observables: Observables | None
+    idx: np.ndarray  # classified states
+    scales: np.ndarray  # their units
+    angles: list[int]  # which of them are angles
+    contact: np.ndarray  # contact mode indices
+    impact: np.ndarray  # impact guard indices
+
+    @classmethod
+    def of(cls, system: System, options: SweepOptions, observables: Observables | None) -> "_Step":
+        idx, scales, angles = _classify_indices(system, options)
+        contact = np.array([system.mode_index(m) for m in options.contact_modes], dtype=int)
+        guards = [g.name for g in system.guards]
+        impact = np.array([guards.index(n) for n in options.impact_guards], dtype=int)
+        return cls(system, options, observables, idx, scales, angles, contact, impact)
+
+    @property
+    def states(self) -> list[str]:
+        return [self.system.state_names[i] for i in self.idx]
+
+    def scaled(self, x: np.ndarray) -> np.ndarray:
+        """Classified states of samples ``x`` (m, n_states) in units of their scales."""
+        return x[:, self.idx] / self.scales
+
+    def classify(self, scaled: np.ndarray, max_period: int):
+        return classify_period(scaled, max_period=max_period, atol=self.options.classify_atol, rtol=0.0,
+                               angles=self.angles)
+
+
+def _grid(T: float, skip: int, periods: int, ppp: int) -> np.ndarray:
+    """Output times [s]: ``ppp`` per period over periods ``skip`` to ``skip + periods`` (both ends)."""
+    save = T * np.arange(skip * ppp, (skip + periods) * ppp + 1) / ppp
+    save[-1] = T * (skip + periods)  # exactly the end: rounding must not put it past the end of the run
+    return save
+
+
+def _integrate(system: System, state: _State, T: float, skip: int, periods: int, ppp: int,
+               o: SweepOptions) -> Solution:
+    """``skip + periods`` forcing periods from t = 0, saved ``ppp`` times per period over the last
+    ``periods`` (from the window's start, inclusive, to its end)."""
+    return solve(system, state.x, (0.0, T * (skip + periods)), save_at=_grid(T, skip, periods, ppp),
+                 mode0=state.mode, z0=state.z, rtol=o.rtol, atol=o.atol, max_step=o.max_step,
+                 event_tol=o.event_tol)
+
+
+def _end_state(system: System, sol: Solution) -> _State:
+    return _State(sol.x[-1].copy(), system.mode_names[int(sol.mode[-1])], sol.z.copy())
+
+
+def _failed(step: _Step, status: int) -> dict:
+    """The record of a step whose integration failed."""
+    system, o = step.system, step.options
     nx, ng = system.n_states, len(system.guards)
-    res = {"status": int(sol.status), "samples": np.full((o.sampling_periods, nx), np.nan),
-           "sample_mode": np.full(o.sampling_periods, -1), "kind": int(ResponseKind.FAILED), "period": -1,
-           "residual": math.nan, "n_impacts": 0, "n_events": np.zeros(ng, dtype=int), "contact_fraction": math.nan,
-           "maxima": {v.name: math.nan for v in (observables.variables if observables else ())},
-           "lyapunov": math.nan, "x_final": np.full(nx, np.nan), "mode_final": -1,
-           "z_final": np.full(len(system.discrete), np.nan)}
-    if not sol.ok or sol.t.size != save.size:
-        return res
-    strobe = sol.x[ppp::ppp]
-    res["samples"], res["sample_mode"] = strobe, sol.mode[ppp::ppp]
-    window = sol.event_t >= T * o.transient_periods
-    guards = sol.event_guard[window]
-    res["n_events"] = np.bincount(guards, minlength=ng)[:ng]
-    contact = np.array([system.mode_index(m) for m in o.contact_modes], dtype=int)
-    impact = np.array([[g.name for g in system.guards].index(n) for n in o.impact_guards], dtype=int)
-    into_contact = np.isin(sol.event_mode_after[window], contact)
-    res["n_impacts"] = int(np.sum(np.isin(guards, impact) & into_contact))
-    res["contact_fraction"] = float(np.mean(np.isin(sol.mode, contact)))
-    if observables is not None:
-        values = observables.function(sol.t, sol.x, sol.mode, params)
-        res["maxima"] = {v.name: float(np.max(values[v.name])) for v in observables.variables}
-    per = classify_period(strobe[:, idx] / scales, max_period=o.max_period, atol=o.classify_atol, rtol=0.0,
-                          angles=angles)
-    res["period"], res["residual"] = per.period, per.residual
-    res["kind"] = int(_kind(per.is_periodic, res["n_impacts"], res["contact_fraction"]))
-    res["x_final"], res["mode_final"], res["z_final"] = sol.x[-1].copy(), int(sol.mode[-1]), sol.z.copy()
+    return {"status": int(status), "samples": np.full((o.sampling_periods, nx), np.nan),
+            "sample_mode": np.full(o.sampling_periods, -1), "kind": int(ResponseKind.FAILED), "period": -1,
+            "residual": math.nan, "n_impacts": 0, "n_events": np.zeros(ng, dtype=int), "contact_fraction": math.nan,
+            "maxima": {v.name: math.nan for v in (step.observables.variables if step.observables else ())},
+            "lyapunov": math.nan, "x_final": np.full(nx, np.nan), "mode_final": -1,
+            "z_final": np.full(len(system.discrete), np.nan), "transient": 0, "sampled": 0}
+
+
+def _window(step: _Step, params, sol: Solution, T: float, first: int, periods: int) -> dict:
+    """Samples, event counts, contact fraction and observable maxima of a sampling window: ``periods``
+    forcing periods from period ``first`` of the dense grid ``sol`` is saved on.
+
+    A window shorter than ``sampling_periods`` is a settled cycle: the record is that of the cycle
+    repeated over ``sampling_periods`` periods, as a window of them would have seen it.
+    """
+    o, system = step.options, step.system
+    ppp, n_sampled, n_guards = o.points_per_period, o.sampling_periods, len(system.guards)
+    grid = slice(first * ppp, (first + periods) * ppp + 1)
+    t, x, mode = sol.t[grid], sol.x[grid], sol.mode[grid]
+    strobe, strobe_mode = x[ppp::ppp].copy(), mode[ppp::ppp].copy()
+    cycle = periods < n_sampled
+    in_window = (sol.event_t >= t[0]) & ((sol.event_t < t[-1]) if cycle else True)
+    event_t, guards = sol.event_t[in_window], sol.event_guard[in_window]
+    impacts = np.isin(guards, step.impact) & np.isin(sol.event_mode_after[in_window], step.contact)
+    counts = np.bincount(guards, minlength=n_guards)[:n_guards]
+    n_impacts = int(np.sum(impacts))
+    contact = np.isin(mode, step.contact)
+    if cycle:
+        repeats, rest = divmod(n_sampled, periods)
+        in_rest = event_t < t[0] + rest * T  # the part of a cycle that ends the window
+        counts = repeats * counts + np.bincount(guards[in_rest], minlength=n_guards)[:n_guards]
+        n_impacts = repeats * n_impacts + int(np.sum(impacts[in_rest]))
+        order = np.arange(n_sampled) % periods
+        strobe, strobe_mode = strobe[order], strobe_mode[order]
+        # the window's dense grid (n_sampled * ppp + 1 points) is the cycle's grid repeated
+        contact = np.resize(contact[:-1], n_sampled * ppp + 1)
+    maxima = {}
+    if step.observables is not None:
+        values = step.observables.function(t, x, mode, params)
+        maxima = {v.name: float(np.max(values[v.name])) for v in step.observables.variables}
+    return {"samples": strobe, "sample_mode": strobe_mode, "n_events": counts, "n_impacts": n_impacts,
+            "contact_fraction": float(np.mean(contact)), "maxima": maxima}
+
+
+def _settled_period(step: _Step, scaled: np.ndarray) -> int | None:
+    """Period n of a cycle the last ``settle_samples`` samples have settled on (see SweepOptions)."""
+    o = step.options
+    if scaled.shape[0] < o.settle_samples:
+        return None
+    per = step.classify(scaled[-o.settle_samples:], o.settle_samples // 2)
+    if not per.is_periodic or per.residual * o.classify_atol > o.settle_atol:
+        return None
+    if any(r <= SETTLE_MARGIN for r in per.residuals[:per.period - 1]):
+        return None
+    return per.period
+
+
+def _chunk(done: int, first: int, o: SweepOptions) -> int:
+    """Periods of the next transient chunk after ``done`` periods (``first``: the suggested first)."""
+    first = max(first, o.settle_samples)
+    n = first if done == 0 else max(SETTLE_CHUNK, (done - first) // SETTLE_GROWTH)
+    return min(n, o.transient_periods - done)
+
+
+def _settling_step(step: _Step, params, sysp: System, state: _State, T: float, first_chunk: int) -> dict:
+    """A step with early settling: transient chunks until the samples settle, then one cycle."""
+    o = step.options
+    scaled = np.empty((0, step.idx.size))  # the stroboscopic samples so far, classified states scaled
+    done = 0
+    while True:
+        period = _settled_period(step, scaled)
+        if period is None and done >= o.transient_periods:
+            return _unsettled_step(step, params, sysp, state, T, done)
+        if period is None:
+            n = _chunk(done, first_chunk, o)
+            sol = _integrate(sysp, state, T, 0, n, 1, o)
+            if not sol.ok or sol.t.size != n + 1:
+                return _failed(step, sol.status)
+            scaled = np.concatenate([scaled, step.scaled(sol.x[1:])])
+            state, done = _end_state(step.system, sol), done + n
+            continue
+        # The cycle, in the phase of the full procedure: its window starts transient_periods (mod n)
+        # and the step ends transient_periods + sampling_periods (mod n) periods after the step's start,
+        # so the samples come in the same order and the next step starts from the same point of it.
+        before, after = (o.transient_periods - done) % period, o.sampling_periods % period
+        run = before + period + after
+        sol = _integrate(sysp, state, T, 0, run, o.points_per_period, o)
+        if not sol.ok or sol.t.size != run * o.points_per_period + 1:
+            return _failed(step, sol.status)
+        run_scaled = step.scaled(sol.x[o.points_per_period::o.points_per_period])
+        confirm = step.classify(np.concatenate([scaled[-o.settle_samples:], run_scaled]),
+                                min(o.max_period, (o.settle_samples + run) // 2))
+        if confirm.period == period and confirm.residual * o.classify_atol <= o.settle_atol:
+            record = _window(step, params, sol, T, before, period)
+            return _classified(step, record, confirm, sol, done + before, period)
+        # the run broke the pattern: it was more transient
+        scaled = np.concatenate([scaled, run_scaled])
+        state, done = _end_state(step.system, sol), done + run
+
+
+def _unsettled_step(step: _Step, params, sysp: System, state: _State, T: float, transient: int) -> dict:
+    """The full sampling window of a step that did not settle. Such a step is most likely not periodic
+    and will need its Lyapunov exponent: when the estimator can integrate a window together with its
+    estimate (a ``window`` method) over as many periods as the window has, it does both in one run."""
+    o = step.options
+    window = getattr(o.lyapunov_estimator, "window", None)
+    if window is None or o.lyapunov_periods != o.sampling_periods:
+        sol = _integrate(sysp, state, T, 0, o.sampling_periods, o.points_per_period, o)
+        return _sampled_step(step, params, sysp, sol, T, transient)
+    save = _grid(T, 0, o.sampling_periods, o.points_per_period)
+    sol, lam = window(sysp, state.x, T, o.sampling_periods, save_at=save, mode0=state.mode, z0=state.z,
+                      states=step.states, scales=step.scales, d0=o.lyapunov_d0, rtol=o.rtol, atol=o.atol,
+                      max_step=o.max_step, event_tol=o.event_tol)
+    return _sampled_step(step, params, sysp, sol, T, transient, lyapunov=lam)
+
+
+def _sampled_step(step: _Step, params, sysp: System, sol: Solution, T: float, transient: int,
+                  lyapunov: float | None = None) -> dict:
+    """Classify a step from a full sampling window; a non-periodic one is refined by its Lyapunov
+    exponent (``lyapunov``, or estimated from the window's end)."""
+    o = step.options
+    if not sol.ok or sol.t.size != o.sampling_periods * o.points_per_period + 1:
+        return _failed(step, sol.status)
+    record = _window(step, params, sol, T, 0, o.sampling_periods)
+    per = step.classify(step.scaled(record["samples"]), o.max_period)
+    record = _classified(step, record, per, sol, transient, o.sampling_periods)
     if not per.is_periodic and o.lyapunov_periods > 0:
-        lam = stroboscopic_lyapunov(sysp, sol.x[-1], T, o.lyapunov_periods, mode0=system.mode_names[int(sol.mode[-1])],
-                                    z0=sol.z, states=[system.state_names[i] for i in idx], scales=scales,
-                                    d0=o.lyapunov_d0, max_step=o.max_step)
-        res["lyapunov"] = lam
-        if abs(lam) <= o.lyapunov_threshold:
-            res["kind"] = int(ResponseKind.QUASI_PERIODIC)
-        elif lam > o.lyapunov_threshold:
-            res["kind"] = int(ResponseKind.CHAOTIC)
-    return res
+        _refine(step, record, _estimate(step, record, sysp, T) if lyapunov is None else lyapunov)
+    return record
+
+
+def _classified(step: _Step, record: dict, per, sol: Solution, transient: int, sampled: int) -> dict:
+    """Complete a window's record with its classification ``per`` and the end of the run ``sol``."""
+    end = _end_state(step.system, sol)
+    record |= {"status": int(sol.status), "period": per.period, "residual": per.residual,
+               "kind": int(_kind(per.is_periodic, record["n_impacts"], record["contact_fraction"])),
+               "lyapunov": math.nan, "x_final": end.x, "mode_final": step.system.mode_index(end.mode),
+               "z_final": end.z, "transient": transient, "sampled": sampled}
+    return record
+
+
+def _estimate(step: _Step, record: dict, sysp: System, T: float) -> float:
+    """The Lyapunov exponent of the stroboscopic map from the end of a step, per iterate."""
+    o = step.options
+    estimate = o.lyapunov_estimator or stroboscopic_lyapunov
+    mode = step.system.mode_names[record["mode_final"]]
+    return estimate(sysp, record["x_final"], T, o.lyapunov_periods, mode0=mode, z0=record["z_final"],
+                    states=step.states, scales=step.scales, d0=o.lyapunov_d0, max_step=o.max_step)
+
+
+def _refine(step: _Step, record: dict, lam: float) -> None:
+    """Refine a non-periodic step into quasi-periodic or chaotic by its Lyapunov exponent."""
+    o = step.options
+    record["lyapunov"] = lam
+    if abs(lam) <= o.lyapunov_threshold:
+        record["kind"] = int(ResponseKind.QUASI_PERIODIC)
+    elif lam > o.lyapunov_threshold:
+        record["kind"] = int(ResponseKind.CHAOTIC)
+
+
+def _step(step: _Step, params, state: _State, frequency, first_chunk: int = 0) -> dict:
+    """Integrate, sample and classify one sweep step from ``state``."""
+    o = step.options
+    sysp = step.system.with_params(params)
+    T = 2 * math.pi / _frequency_of(params, frequency)
+    if o.settle_atol is not None:
+        return _settling_step(step, params, sysp, state, T, first_chunk)
+    # one call for the transient and the window, saved on the window's dense grid only
+    sol = _integrate(sysp, state, T, o.transient_periods, o.sampling_periods, o.points_per_period, o)
+    return _sampled_step(step, params, sysp, sol, T, o.transient_periods)
+
+
+def _seed_state(seed, params, mode0, z0) -> _State:
+    return _State(np.asarray(seed(params) if callable(seed) else seed, dtype=float), mode0, z0)
 
 
 def _run_range(task: tuple) -> list[dict]:
     """Seed a range at its lead-in, continue through the lead-in, then record its own steps."""
     system, parameter, lead, values, seed, frequency, options, observables, mode0, z0 = task
-    idx, scales, angles = _classify_indices(system, options)
-    first = np.concatenate([lead, values])[0]
-    params = system.params.replace(**{parameter: float(first)})
-    x = np.asarray(seed(params) if callable(seed) else seed, dtype=float)
-    mode, z = mode0, z0
+    step = _Step.of(system, options, observables)
+    steps = np.concatenate([lead, values])
+    state = _seed_state(seed, system.params.replace(**{parameter: float(steps[0])}), mode0, z0)
     out = []
-    for i, v in enumerate(np.concatenate([lead, values])):
+    first_chunk = 0  # from the previous step's settling time (0: none)
+    for i, v in enumerate(steps):
         params = system.params.replace(**{parameter: float(v)})
-        r = _step(system, params, x, mode, z, frequency, options, idx, scales, angles, observables)
+        r = _step(step, params, state, frequency, first_chunk)
         if i >= len(lead):
             out.append(r)
         if r["kind"] == ResponseKind.FAILED:  # nothing to continue from: reseed
-            x = np.asarray(seed(params) if callable(seed) else seed, dtype=float)
-            mode, z = mode0, z0
+            state = _seed_state(seed, params, mode0, z0)
+            first_chunk = 0
         else:
-            x, mode, z = r["x_final"], system.mode_names[r["mode_final"]], r["z_final"]
+            state = _State(r["x_final"], system.mode_names[r["mode_final"]], r["z_final"])
+            settled = r["sampled"] < options.sampling_periods
+            first_chunk = int(SETTLE_HINT * r["transient"]) if settled else 0
     return out
 
 
@@ -485,12 +743,18 @@ def _tasks(system, parameter, values, seed, frequency, options, observables, mod
 
 
 def _warm_up(task: tuple) -> None:
-    """Compile the integrator of the task's system with a one-period run from its seed."""
+    """Compile the integrator of the task's system, and the Lyapunov estimator's, with one-period runs
+    from its seed."""
     system, parameter, lead, values, seed, frequency, options, observables, mode0, z0 = task
     params = system.params.replace(**{parameter: float(np.concatenate([lead, values])[0])})
     x = np.asarray(seed(params) if callable(seed) else seed, dtype=float)
     T = 2 * math.pi / _frequency_of(params, frequency)
-    solve(system.with_params(params), x, (0.0, T), save_at=[T], mode0=mode0, z0=z0)
+    sysp = system.with_params(params)
+    solve(sysp, x, (0.0, T), save_at=[T], mode0=mode0, z0=z0)
+    if options.lyapunov_periods > 0 and options.lyapunov_estimator is not None:
+        idx, scales, _ = _classify_indices(system, options)
+        options.lyapunov_estimator(sysp, x, T, 1, mode0=mode0, z0=z0, states=[system.state_names[i] for i in idx],
+                                   scales=scales, d0=options.lyapunov_d0, max_step=options.max_step)
 
 
 def _execute(tasks: list, workers: int) -> list[list[dict]]:
@@ -528,7 +792,8 @@ def _assemble(system, parameter, unit, direction, options, observables, values, 
         maxima={v.name: np.array([r["maxima"][v.name] for r in rows]) for v in variables},
         lyapunov=stack("lyapunov"), status=stack("status", int), x_final=stack("x_final"),
         mode_final=stack("mode_final", int), z_final=stack("z_final").reshape(len(rows), len(system.discrete)),
-        range_index=range_index, observables=tuple(variables))
+        range_index=range_index, transient=stack("transient", int), sampled=stack("sampled", int),
+        observables=tuple(variables))
 
 
 def _check_values(values) -> np.ndarray:

@@ -26,6 +26,7 @@ from rigdyn.plots import rotor as rplot
 from rigdyn.rotor import contact_observables, jeffcott_rotor, linear_steady_state, table_5_2, table_5_3_windows
 from rigdyn.rotor.linear import grazing_frequency
 from rigdyn.rotor.model import SEPARATION_RULES
+from rigdyn.rotor.twin import ROTOR_TWIN
 from rigdyn.scenarios.base import Quantity, provenance
 from rigdyn.scenarios.registry import register
 
@@ -53,6 +54,13 @@ class SweepSettings(Config):
     points_per_period: int = pydantic.Field(256, ge=1)  # dense grid for the peak force: ~20 points per contact
     lyapunov_periods: int = pydantic.Field(100, ge=0)
     lyapunov_threshold: float = pydantic.Field(0.01, gt=0)
+    # Early end of the transient of a step that has settled on a cycle (SweepOptions.settle_atol; None:
+    # never). 1e-8 in the classified units (gamma, gamma 80 rad/s) is 1 % of classify_atol and still
+    # above the integration's noise floor on a settled orbit (~1e-10 at rtol 1e-8, atol 1e-10).
+    settle_atol: float | None = pydantic.Field(1e-8, gt=0)
+    # Lyapunov exponents from the two-copy System of rigdyn.rotor.twin (one compiled call per step, at the
+    # sweep's tolerances) instead of two solves per iterate at rtol 1e-11 ("benettin").
+    lyapunov_method: Literal["twin", "benettin"] = "twin"
 
     @pydantic.field_validator("sampling_periods")
     @classmethod
@@ -71,7 +79,9 @@ class SweepSettings(Config):
             classify_states=("x_r", "y_r", "vx_r", "vy_r"), classify_scales=(gamma, gamma, v, v),
             classify_atol=self.classify_atol, max_period=self.max_period, impact_guards=("impact",),
             contact_modes=("contact",), lyapunov_periods=self.lyapunov_periods,
-            lyapunov_threshold=self.lyapunov_threshold)
+            lyapunov_threshold=self.lyapunov_threshold,
+            lyapunov_estimator=ROTOR_TWIN if self.lyapunov_method == "twin" else None,
+            settle_atol=self.settle_atol)
 
 
 def _var(dims, values, units: str, long_name: str) -> xr.Variable:
@@ -87,7 +97,8 @@ def grid(segments: tuple[tuple[float, float, float], ...]) -> np.ndarray:
 def sweeps_dataset(results: dict[str, SweepResult]) -> xr.Dataset:
     """Sweeps aligned on ascending omega, stacked along a ``sweep`` dimension (e.g. up, down)."""
     keep = ["x_r_sample", "y_r_sample", "kind", "period", "residual", "n_impacts", "n_impact", "n_separation",
-            "contact_fraction", "lyapunov", "status", "range_index", "max_contact_force", "max_support_deflection"]
+            "contact_fraction", "lyapunov", "status", "range_index", "max_contact_force", "max_support_deflection",
+            "transient_periods", "sampled_periods"]
     parts = [r.to_xarray()[keep].swap_dims(step="omega").sortby("omega").drop_vars("step")
              for r in results.values()]
     ds = xr.concat(parts, dim="sweep", combine_attrs="override")
