@@ -52,3 +52,13 @@ def test_closures_compile_in_memory(tmp_path, monkeypatch):
     module = codegen.compile_module("probe", SOURCE, {"draw": local}, {"gain": np.float64(1.0)})
     assert module.twice(1.0) == 6.0
     assert not (tmp_path / codegen.PACKAGE).exists()
+
+
+def test_numba_options_enter_the_fingerprint():
+    """The same source compiled with another option (inline, fastmath) is other machine code."""
+    def body(x):
+        return 2.0 * x
+
+    plain, inlined = numba.njit(body), numba.njit(inline="always")(body)
+    assert codegen._fingerprint(plain) != codegen._fingerprint(inlined)
+    assert codegen._fingerprint(plain) == codegen._fingerprint(numba.njit(body))

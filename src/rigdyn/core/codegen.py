@@ -55,6 +55,8 @@ def _fingerprint(fn: Any, seen: set[int] | None = None) -> str:
         return ""
     seen.add(id(fn))
     parts = [code.co_code.hex(), repr(code.co_consts), repr(code.co_names)]
+    # inline, fastmath, error_model... change the machine code as much as the source does
+    parts.append(repr(sorted(getattr(fn, "targetoptions", {}).items(), key=lambda kv: kv[0])))
     for name in code.co_names:
         value = getattr(py, "__globals__", {}).get(name)
         if hasattr(value, "py_func"):
