@@ -1,6 +1,6 @@
 """Drill-string ensemble: the 2-DOF rig under delayed sliding-mode control over a (w_d, lambda) grid.
 
-    python benchmarks/drill_ensemble.py [--speeds 16] [--gains 16] [--duration 90] [--dt 1e-3]
+    python benchmarks/drill_ensemble.py [--speeds 40] [--gains 25] [--duration 90] [--dt 1e-3]
                                         [--scipy-members 2] [--workers N]
 
 Each member is the Fig. 4.8 rig (stick and slip as modes) with the sliding-mode controller of section
@@ -12,6 +12,9 @@ delay, the delayed state from the previous segment's dense output), stick/slip a
 It runs on a few members and its time is extrapolated linearly to the grid. The limit-cycle
 amplitude (peak-to-peak bit speed over the last 20 s) of those members is compared between the two.
 Compile time is measured separately. Not a test: nothing here asserts a time.
+
+The default grid, 40 w_d x 25 lambda = 1000 members over 90 s, is workload W5 (90 M member-steps);
+:func:`run_w5` runs it for other scripts (``benchmarks/run.py``).
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import argparse
 import math
 import time
 
+import numba
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -29,6 +33,7 @@ from rigdyn.drillstring.torque import breakaway_torque, slip_torque
 from rigdyn.integrate.ensemble import simulate_ensemble
 
 SWITCH_ON = 30.0
+W5_DT = 1e-3  # the spec's step [s]
 
 
 def grid(n_speeds: int, n_gains: int) -> np.ndarray:
@@ -36,7 +41,32 @@ def grid(n_speeds: int, n_gains: int) -> np.ndarray:
     return np.array([(w, g) for w in speeds for g in gains])
 
 
+def w5_grid(members: int) -> np.ndarray:
+    """The first ``members`` settings of the W5 grid: 25 lambda per w_d (40 x 25 for 1000)."""
+    n_gains = min(25, members)
+    return grid(math.ceil(members / n_gains), n_gains)[:members]
+
+
+def run_w5(members: int = 1000, duration: float = 90.0, workers: int | None = 2) -> dict:
+    """Workload W5: ``members`` of the delayed sliding-mode grid for ``duration`` [s] at dt = 1e-3 s.
+
+    Returns
+    -------
+    dict
+        wall_s: the engine run [s] (compiled code ready); compile_s: the first call [s] (loading the
+        cached kernels, or compiling them); member_steps: members x steps; result: limit-cycle
+        peak-to-peak bit speed [rad/s] of each member over the last 20 s (the whole run if shorter);
+        settings: the (w_d [rad/s], lambda [1/s]) of each member.
+    """
+    settings = w5_grid(members)
+    amplitude, compile_s, wall_s = engine(settings, duration, W5_DT, workers)
+    return {"wall_s": wall_s, "compile_s": compile_s, "member_steps": len(settings) * int(round(duration / W5_DT)),
+            "result": amplitude, "settings": settings}
+
+
 def engine(settings: np.ndarray, duration: float, dt: float, workers: int | None) -> tuple[np.ndarray, float, float]:
+    """Peak-to-peak bit speed [rad/s] over the last 20 s of each member, the first call's time and the
+    run's time [s]."""
     base = smc_case(1, floor=ACTUATOR_FLOOR)
     loop = drill_loop(fig_4_8_params(), base, delay=ACTUATOR_DELAY)
     rows = np.repeat(loop.params.to_array()[None, :], len(settings), axis=0)
@@ -48,8 +78,12 @@ def engine(settings: np.ndarray, duration: float, dt: float, workers: int | None
     simulate_ensemble(loop, x0[:2], (0.0, 10 * dt), dt, params=rows[:2])
     compile_s = time.perf_counter() - start
     save = int(round(0.01 / dt))
+    # a few chunks per thread, so that a small grid still keeps every thread busy (the results do
+    # not depend on the chunks)
+    chunk = max(1, min(64, math.ceil(len(settings) / (4 * (workers or numba.get_num_threads())))))
     start = time.perf_counter()
-    ens = simulate_ensemble(loop, x0, (0.0, duration), dt, params=rows, save_every=save, workers=workers)
+    ens = simulate_ensemble(loop, x0, (0.0, duration), dt, params=rows, save_every=save, workers=workers,
+                            chunk_size=chunk)
     run_s = time.perf_counter() - start
     last = ens.t >= duration - 20.0
     wb = ens["bit_speed"][last]
@@ -132,8 +166,8 @@ def scipy_member(w_d: float, lam: float, duration: float) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--speeds", type=int, default=16)
-    parser.add_argument("--gains", type=int, default=16)
+    parser.add_argument("--speeds", type=int, default=40)
+    parser.add_argument("--gains", type=int, default=25)
     parser.add_argument("--duration", type=float, default=90.0)
     parser.add_argument("--dt", type=float, default=1e-3)
     parser.add_argument("--scipy-members", type=int, default=2)
@@ -145,14 +179,15 @@ def main() -> None:
     picks = np.linspace(0, len(settings) - 1, args.scipy_members).round().astype(int)
     start = time.perf_counter()
     reference = [scipy_member(*settings[i], args.duration) for i in picks]
-    scipy_s = (time.perf_counter() - start) * len(settings) / len(picks)
+    scipy_s = (time.perf_counter() - start) * len(settings) / max(len(picks), 1)
 
     steps = len(settings) * args.duration / args.dt
     print(f"workload: 2-DOF drill-string + delayed sliding mode, {len(settings)} members "
           f"({args.speeds} w_d x {args.gains} lambda), {args.duration} s at dt = {args.dt} s")
     print(f"compile (first call):           {compile_s:8.2f} s")
     print(f"rigdyn ensemble engine:         {engine_s:8.2f} s   ({steps / engine_s / 1e6:.2f} M member-steps/s)")
-    print(f"scipy solve_ivp loop (extrap.): {scipy_s:8.2f} s   (from {len(picks)} members)")
+    if len(picks):
+        print(f"scipy solve_ivp loop (extrap.): {scipy_s:8.2f} s   (from {len(picks)} members)")
     for i, ref in zip(picks, reference):
         print(f"  w_d = {settings[i, 0]:.2f} rad/s, lambda = {settings[i, 1]:.2f}: limit-cycle peak-to-peak "
               f"engine {amplitude[i]:.4f}, scipy {ref:.4f} rad/s")

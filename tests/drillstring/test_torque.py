@@ -1,6 +1,7 @@
 """The bit-rock torque law against quadrature of Eq. A.1, its limits, and its identification."""
 
 import math
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -41,11 +42,22 @@ def test_continuous_at_zero_and_across_the_series_switch():
 
 
 def test_series_is_accurate_where_the_closed_form_cancels():
-    """Near 0 the closed form loses digits as 6 eps / x^3; the series agrees with its first terms."""
+    """Near 0 the closed form loses digits as 6 eps / x^3; the series agrees with its first terms
+    to the next term, x^5 / 960, plus the rounding of two double-precision evaluations (a few ulp:
+    below x ~ 0.01 the next term is smaller than one ulp of g ~ 1/3)."""
     x = np.array([1e-6, 1e-3, 0.1])
     series = decay_shape_values(x)
     truncated = 1 / 3 - x / 4 + x**2 / 10 - x**3 / 36 + x**4 / 168
-    assert np.allclose(series, truncated, rtol=0, atol=x**5 / 900)
+    assert np.allclose(series, truncated, rtol=0, atol=x**5 / 900 + 4 * np.spacing(truncated))
+
+
+def test_series_is_within_a_few_ulp_of_the_exact_sum():
+    """On |x| < 1 the evaluated series of g against the same series summed exactly in rationals (40
+    terms, far beyond double precision) at the floats themselves: a few ulp at most."""
+    x = np.concatenate([np.linspace(-0.999, 0.999, 301), [1e-9, 1e-6, 1e-3, -1e-3]])
+    terms = [Fraction((-1) ** n, math.factorial(n) * (n + 3)) for n in range(40)]
+    exact = np.array([float(sum(c * Fraction(v) ** n for n, c in enumerate(terms))) for v in x])
+    assert np.all(np.abs(decay_shape_values(x) - exact) <= 4 * np.spacing(exact))
 
 
 def test_torque_limits_break_away_kinetic_and_stribeck():

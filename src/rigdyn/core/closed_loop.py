@@ -27,6 +27,12 @@ state, at the delayed time, so a controller switched on at t0 acts from t0 + del
 [floor, ceiling] and adds noise; the sensor quantises the measured state and adds noise. A
 controller with ``sample_period > 0`` is a zero-order hold: the command is computed every sample
 and held in between (noise is drawn at samples only, from the member's random key).
+
+Either way the plant inputs read the loop state only through its delayed copies or the held
+command, and the System says so (``inputs_read_state``, ``inputs_read_delays``): the fixed-step
+engine then computes the command once per time point rather than at every RK4 stage, looks the
+actuator's delays (one shared lag) up once for all states, and a held command's delays only at the
+samples.
 """
 
 from __future__ import annotations
@@ -144,7 +150,19 @@ def no_draw(k, t, key, zc, pc):
 # sizes and actuator/sensor settings as constants. Plant kernels index from 0 and run on the composed
 # arrays as they are; controller kernels get their slices.
 LOOP_SOURCE = """
-@inline
+# What the integrators call at every stage is compiled without reference counting (_nrt=False), as
+# in rigdyn.integrate.assemble: a call then passes its arrays without atomic count updates, which
+# otherwise cost more than the loop's arithmetic; such code allocates nothing. The thin wrappers
+# around the controller's kernels (glue) are inlined by numba into the integrators, which then call
+# the plant's and the controller's kernels directly.
+lean = numba.njit(cache="__file__" in globals(), nogil=True, error_model="numpy", _nrt=False)
+glue = numba.njit(nogil=True, error_model="numpy", _nrt=False, inline="always")
+# sample() and history() allocate: they keep the reference counting even when called from lean code
+# (numba otherwise compiles a callee with its caller's setting)
+counted = numba.njit(cache="__file__" in globals(), nogil=True, error_model="numpy", _nrt=True)
+
+
+@lean
 def measure(t, y, p, key, k, out):
     resolution, s_noise = p[pa0 + 3], p[pa0 + 4]
     for i in range(y.shape[0]):
@@ -156,12 +174,12 @@ def measure(t, y, p, key, k, out):
         out[i] = v
 
 
-@inline
+@glue
 def clip(v, p):
     return min(max(v, p[pa0]), p[pa0 + 1])
 
 
-@jit
+@glue
 def inputs(t, x, xd, z, p, u):
     if sampled:
         for i in range(n_u):
@@ -176,7 +194,7 @@ def inputs(t, x, xd, z, p, u):
         u[i] = clip(u[i], p)
 
 
-@jit
+@counted
 def sample(k, t, x, xd, z, p, key):
     y = np.empty(n_p)
     measure(t, x[:n_p], p, key, k, y)
@@ -187,14 +205,14 @@ def sample(k, t, x, xd, z, p, key):
         z[zh + n_u + i] = a_noise * (2.0 * uniform(key, 2000 + i, k) - 1.0) if a_noise > 0.0 else 0.0
 
 
-@jit
+@glue
 def lags(t, x, z, p, out):
     controller_lags(t, x[:n_p], x[n_p:], z[zc0:zc1], p[pc0:], out)
     for i in range(n_cd, out.shape[0]):
         out[i] = delay
 
 
-@jit
+@counted
 def history(t, t0, x0, p, out):
     plant_history(t, t0, x0, p, out)
     out[n_p:] = x0[n_p:]
@@ -202,7 +220,7 @@ def history(t, t0, x0, p, out):
 
 MODE_SOURCE = """
 
-@inline
+@glue
 def rhs{i}(t, x, u, p, dx):
     plant_rhs{i}(t, x, u, p, dx)
     derivative(t, x[:n_p], x[n_p:], p[pc0:], dx[n_p:])
@@ -210,7 +228,7 @@ def rhs{i}(t, x, u, p, dx):
 
 GUARD_SOURCE = """
 
-@inline
+@glue
 def condition{k}(t, x, u, z, p):
     return controller_condition{k}(t, x[:n_p], x[n_p:], z[zc0:zc1], p[pc0:])
 """
@@ -289,6 +307,10 @@ def closed_loop(plant: System, controller: Controller, actuator: Actuator = Actu
         lags=module.lags if any(d.lag is None for d in controller.delays) else None,
         max_lag=max(controller.max_lag, actuator.delay, *(d.lag or 0.0 for d in controller.delays)),
         history=module.history if plant.history is not None else None,
+        # a delayed command reads the loop state only through its delayed copies, a held one only
+        # through the discrete state: the engine computes either once per time point
+        inputs_read_state=not (sampled or actuator.delay > 0),
+        inputs_read_delays=not sampled,
     )
 
 

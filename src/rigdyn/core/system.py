@@ -19,6 +19,11 @@ delayed states (all 1-D float64 arrays):
 
 A mode switch is a declared :class:`Guard` with a crossing direction and a reset, never an ``if``
 hidden inside a right-hand side.
+
+Kernels write into the arrays they are given and allocate none: the integrators call them from code
+compiled without numba's reference counting (its atomic count updates cost more than a stage's
+arithmetic), and numba compiles a callee with its caller's setting. A kernel that must allocate
+declares ``numba.njit(_nrt=True)``.
 """
 
 from __future__ import annotations
@@ -53,7 +58,8 @@ def no_lags(t, x, z, p, out):
 
 @numba.njit(cache=True, inline="always")
 def constant_history(t, t0, x0, p, out):
-    out[:] = x0
+    for i in range(out.shape[0]):  # a loop: the slice copy would allocate, and callers may not
+        out[i] = x0[i]
 
 
 @dataclass(frozen=True)
@@ -194,6 +200,13 @@ class System:
     max_lag : float
         Largest lag [s] any delay can take; history older than this is discarded (set from
         the constant lags when all are constant).
+    inputs_read_state : bool
+        False when ``input_law`` reads ``x`` at most through ``xd`` (an actuator delay, a held
+        command): the inputs are then the same at every stage of one time, and the fixed-step
+        engine computes them once per time point.
+    inputs_read_delays : bool
+        False when ``input_law`` ignores ``xd`` (a zero-order hold whose ``sample`` alone reads
+        the delayed states): the fixed-step engine then looks the delays up only for ``sample``.
     """
 
     name: str
@@ -210,6 +223,8 @@ class System:
     lags: Kernel | None = None
     max_lag: float = 0.0
     history: Kernel | None = None
+    inputs_read_state: bool = True
+    inputs_read_delays: bool = True
 
     def __post_init__(self) -> None:
         if not self.modes:
@@ -257,4 +272,5 @@ class System:
         Systems with the same structure share their compiled integrators."""
         guards = tuple((g.condition, g.direction, g.reset, g.active_in, g.target, g.terminal) for g in self.guards)
         return (tuple(m.rhs for m in self.modes), self.mode_names, guards, len(self.inputs), len(self.discrete),
-                self.input_law, self.sample, self.delays, self.lags, self.history)
+                self.input_law, self.sample, self.delays, self.lags, self.history, self.inputs_read_state,
+                self.inputs_read_delays)

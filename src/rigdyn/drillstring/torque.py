@@ -37,15 +37,34 @@ SERIES_THRESHOLD = 1.0  # below this x the series of g is summed (closed-form er
 _SERIES_TERMS = 22  # x^n / (n! (n + 3)) < 1e-22 for n = 22, |x| < 1
 
 
+# the coefficients (-1)^n / (n! (n + 3)) of x^n in the series of g, zero-padded to a multiple of 4
+_SERIES = tuple((-1) ** n / (math.factorial(n) * (n + 3)) if n <= _SERIES_TERMS else 0.0 for n in range(24))
+
+
+@numba.njit(cache=True, inline="always")
+def _decay_series(x):
+    """The series of g(x) by four interleaved Horner chains in x^4.
+
+    The slip torque is evaluated at every integrator stage and sits on the path from one stage to
+    the next, so its latency counts: four chains run side by side in a quarter of the time of one
+    (the nested form with a division per term took about eight times as long)."""
+    c = _SERIES
+    x2 = x * x
+    x4 = x2 * x2
+    a0, a1, a2, a3 = c[20], c[21], c[22], c[23]
+    for n in range(16, -1, -4):
+        a0 = c[n] + x4 * a0
+        a1 = c[n + 1] + x4 * a1
+        a2 = c[n + 2] + x4 * a2
+        a3 = c[n + 3] + x4 * a3
+    return (a0 + x * a1) + x2 * (a2 + x * a3)
+
+
 @numba.njit(cache=True, inline="always")
 def decay_shape(x):
     """g(x) = (2 - e^{-x}(x^2 + 2x + 2)) / x^3 [1], with the series below SERIES_THRESHOLD."""
     if abs(x) < SERIES_THRESHOLD:
-        # Horner on sum_n (-x)^n / (n! (n + 3)), written as nested factors -x / n
-        acc = 1.0 / (_SERIES_TERMS + 3)
-        for n in range(_SERIES_TERMS, 0, -1):
-            acc = 1.0 / (n + 2) + acc * (-x) / n
-        return acc
+        return _decay_series(x)
     return (2.0 - math.exp(-x) * (x * x + 2.0 * x + 2.0)) / (x * x * x)
 
 

@@ -9,9 +9,15 @@ caches the machine code on disk.
 
 Dispatch signatures (one member, 1-D arrays):
 
-* ``field(t, x, xd, z, p, mode, u, dx)``: inputs, then the mode's vector field.
-* ``guard_values(t, x, xd, z, p, mode, u, g)``: inputs, then every guard; NaN where inactive.
+* ``rhs(t, x, u, p, mode, dx)``: the mode's vector field for given inputs ``u``.
+* ``guard_conditions(t, x, u, z, p, mode, g)``: every guard for given inputs; NaN where inactive.
+* ``field(t, x, xd, z, p, mode, u, dx)``: inputs into ``u``, then ``rhs``.
+* ``guard_values(t, x, xd, z, p, mode, u, g)``: inputs into ``u``, then ``guard_conditions``.
 * ``jump(k, t, x, u, z, p, mode) -> int``: guard ``k``'s reset, returning the new mode.
+
+Constants besides the sizes: ``shared_lag`` (the one constant lag [s] of every delay, or 0.0 when the
+lags differ or vary: the fixed-step engine then locates each delay on its own), ``inputs_read_state``
+and ``inputs_read_delays`` (see :class:`~rigdyn.core.system.System`).
 """
 
 from __future__ import annotations
@@ -26,13 +32,24 @@ from rigdyn.core.codegen import compile_module
 from rigdyn.core.system import System, constant_history, no_inputs, no_lags, no_sample
 
 
+# Decorators of the generated integrator modules (see the cost model in templates/fixed_step.py):
+# lean: compiled without reference counting (_nrt=False), so a call passes its arrays without the
+# atomic count updates that otherwise cost more than a stage's work; such code allocates nothing.
+# glue: the same, inlined by numba into its callers. A generated module is cached when it is a file.
+LEAN = """\
+lean = numba.njit(cache="__file__" in globals(), nogil=True, error_model="numpy", _nrt=False)
+glue = numba.njit(nogil=True, error_model="numpy", _nrt=False, inline="always")
+"""
+
+
 def dispatch_source(system: System) -> tuple[str, dict, dict]:
-    """Source of ``field``, ``guard_values``, ``jump`` (and ``lags`` for constant lags), with the
-    kernels and constants it needs."""
+    """Source of the dispatch functions of the module docstring (and ``lags`` for constant lags),
+    with the kernels and constants it needs."""
     modes = system.mode_names
     kernels: dict = {"inputs": system.input_law or no_inputs, "sample": system.sample or no_sample,
                      "history": system.history or constant_history}
     constants: dict = {
+        "n_states": system.n_states,
         "directions": np.array([g.direction for g in system.guards], dtype=np.int64),
         "terminal": np.array([g.terminal for g in system.guards], dtype=np.bool_),
         "n_guards": len(system.guards),
@@ -40,12 +57,15 @@ def dispatch_source(system: System) -> tuple[str, dict, dict]:
         "n_inputs": max(len(system.inputs), 1),
         "delay_states": np.array([d.state for d in system.delays], dtype=np.int64),
         "has_sample": system.sample is not None,
+        "shared_lag": shared_lag(system),
+        "inputs_read_state": system.inputs_read_state,
+        "inputs_read_delays": system.inputs_read_delays,
     }
-    lines = ["@inline", "def field(t, x, xd, z, p, mode, u, dx):", "    inputs(t, x, xd, z, p, u)"]
+    lines = LEAN.splitlines() + ["", "", "@glue", "def rhs(t, x, u, p, mode, dx):"]
     for i, m in enumerate(system.modes):
         kernels[f"rhs{i}"] = m.rhs
         lines += [f"    {'if' if i == 0 else 'elif'} mode == {i}:", f"        rhs{i}(t, x, u, p, dx)"]
-    lines += ["", "", "@inline", "def guard_values(t, x, xd, z, p, mode, u, g):", "    inputs(t, x, xd, z, p, u)"]
+    lines += ["", "", "@glue", "def guard_conditions(t, x, u, z, p, mode, g):"]
     jump = ["", "", "@inline", "def jump(k, t, x, u, z, p, mode):"]
     for k, g in enumerate(system.guards):
         kernels[f"cond{k}"] = g.condition
@@ -62,12 +82,16 @@ def dispatch_source(system: System) -> tuple[str, dict, dict]:
             jump.append(f"        reset{k}(t, x, u, z, p)")
         jump.append(f"        return {modes.index(g.target) if g.target else 'mode'}")
     lines.append("    return")
+    lines += ["", "", "@lean", "def field(t, x, xd, z, p, mode, u, dx):", "    inputs(t, x, xd, z, p, u)",
+              "    rhs(t, x, u, p, mode, dx)"]
+    lines += ["", "", "@lean", "def guard_values(t, x, xd, z, p, mode, u, g):", "    inputs(t, x, xd, z, p, u)",
+              "    guard_conditions(t, x, u, z, p, mode, g)"]
     jump.append("    return mode")
     lags = ["", ""]
     if system.lags is not None:
         kernels["lags"] = system.lags
     elif system.delays:
-        lags += ["@inline", "def lags(t, x, z, p, out):"]
+        lags += ["@glue", "def lags(t, x, z, p, out):"]
         lags += [f"    out[{i}] = {float(d.lag)!r}" for i, d in enumerate(system.delays)]
     else:
         kernels["lags"] = no_lags
@@ -90,6 +114,14 @@ def compiled(system: System, kind: str) -> types.ModuleType:
         source, kernels, constants = dispatch_source(system)
         _MODULES[key] = compile_module(kind, source + "\n\n" + _template(kind), kernels, constants)
     return _MODULES[key]
+
+
+def shared_lag(system: System) -> float:
+    """The lag [s] every delay shares when all are one constant (an actuator delay), else 0.0."""
+    lags = {d.lag for d in system.delays}
+    if system.lags is not None or len(lags) != 1 or None in lags:
+        return 0.0
+    return float(lags.pop())
 
 
 def constant_lags(system: System) -> np.ndarray:

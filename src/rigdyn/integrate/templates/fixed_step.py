@@ -7,79 +7,261 @@ applied and the rest of the step is integrated in the new mode, so members stay 
 Delayed states are read from a ring buffer of grid values and derivatives (cubic Hermite), which keeps
 RK4's fourth order when every lag is at least one step.
 
+Work that gives nothing new is skipped, without changing what is computed:
+
+* the guards at the start of a step are those at the end of the previous one (same time, state,
+  mode and discrete state), unless a sample has just changed the discrete state;
+* where the inputs read the state only through its delayed copies (``inputs_read_state`` False:
+  an actuator delay, a zero-order hold), they are computed once per time point: once for the two
+  mid-step stages, and the end-of-step inputs serve the guards there and the next step's first stage
+  (the end time t_a + (t_b - t_a) may differ from t_b in the last bit);
+* where the inputs ignore the delayed states (``inputs_read_delays`` False), the delays are looked up
+  only for ``sample``;
+* delays that share one constant lag (``shared_lag``) are located on the ring once for all.
+
 ``run_ensemble`` runs ``member`` over chunks of members in parallel.
 """
 
-# A template: rigdyn.integrate.assemble prepends, for one system, the dispatch functions (field,
-# guard_values, jump), the system's kernels (sample, lags, history) and constants (directions,
-# terminal, n_guards, n_delays, n_inputs, delay_states, has_sample); rigdyn.core.codegen binds
-# the decorators jit, inline and parallel and compiles the file once per system structure.
+# A template: rigdyn.integrate.assemble prepends, for one system, the dispatch functions (rhs,
+# guard_conditions, jump), the system's kernels (inputs, sample, lags, history), constants
+# (n_states, directions, terminal, n_guards, n_delays, n_inputs, delay_states, has_sample,
+# shared_lag, inputs_read_state, inputs_read_delays) and the decorators lean and glue;
+# rigdyn.core.codegen binds the decorators jit, inline and parallel and compiles the file once per
+# system structure.
+#
+# Cost model of the step loop, which decides the decorators. member() allocates the buffers (@jit);
+# everything it runs after that is compiled without numba's reference counting (@lean, @glue): a
+# call otherwise increments and decrements the count of each array argument, atomic operations that
+# cost several times the arithmetic of a step. The small functions that pass the buffers around
+# (@glue) are inlined by numba into integrate(), since a call copies every buffer's descriptor; the
+# system's kernels stay calls with a few arrays each.
 # ruff: noqa: F821
+
+from collections import namedtuple
 
 from rigdyn.integrate.numerics import EVENT_WINDOW, MAX_EVENTS_PER_STEP, ROOT_ITERATIONS, ROOT_RTOL, hermite
 
-@inline
-def delayed(t, y, z, p, t0, h, x0, w, newest):
-    """Fill w.xd with the delayed states at t; False if a lag reaches into the current step."""
-    if n_delays == 0:
-        return True
-    u, xd, lagbuf, hbuf, ring_x, ring_f = w[0], w[1], w[2], w[3], w[4], w[5]
-    lags(t, y, z, p, lagbuf)
-    size = ring_x.shape[0]
-    for i in range(n_delays):
-        s = t - lagbuf[i]
-        j = delay_states[i]
-        if s <= t0:
-            history(s, t0, x0, p, hbuf)
-            xd[i] = hbuf[j]
-            continue
-        pos = (s - t0) / h
-        m = int(math.floor(pos + 1e-9))
-        th = max(pos - m, 0.0)
-        if m > newest or (m == newest and th > 1e-9) or newest - m >= size - 1:
-            return False
-        if m == newest:
-            xd[i] = ring_x[m % size, j]
-            continue
-        a0, a1 = m % size, (m + 1) % size
-        xd[i] = hermite(th, h, ring_x[a0, j], ring_f[a0, j], ring_x[a1, j], ring_f[a1, j])
-    return True
+# The buffers of one member (allocated once by member()).
+#   u, xd, lag, hist: inputs, delayed states, lags [s], history state, for one time point
+#   u_mid, u_end: the inputs at mid-step and at the step's end (inputs_read_state False)
+#   ring_x, ring_f: grid states and derivatives, row n % size for step n
+#   k: RK4 stages k1..k4 (rows 0..3); tmp: the stage state
+#   fb, xs, xe: derivative at the step's end, state there, state at a crossing
+#   g_a, g_b, armed: guards at the step's start (and scratch), at its end, and their armed signs
+#   times: the times of the last EVENT_WINDOW events
+Work = namedtuple("Work", "u xd lag hist u_mid u_end ring_x ring_f k tmp fb xs xe g_a g_b armed times")
 
-@inline
-def deriv(t, y, z, p, mode, t0, h, x0, w, newest, out):
-    ok = delayed(t, y, z, p, t0, h, x0, w, newest)
-    field(t, y, w[1], z, p, mode, w[0], out)
-    return ok
-
-@inline
-def guards_at(t, y, z, p, mode, t0, h, x0, w, newest, g):
-    delayed(t, y, z, p, t0, h, x0, w, newest)
-    guard_values(t, y, w[1], z, p, mode, w[0], g)
-
-@inline
-def rk4(t, y, dt, k1, z, p, mode, t0, h, x0, w, newest, out):
-    # explicit loops: array expressions would allocate a temporary at every stage
-    k2, k3, k4, tmp = w[6], w[7], w[8], w[9]
-    nx = y.shape[0]
-    for i in range(nx):
-        tmp[i] = y[i] + 0.5 * dt * k1[i]
-    ok = deriv(t + 0.5 * dt, tmp, z, p, mode, t0, h, x0, w, newest, k2)
-    for i in range(nx):
-        tmp[i] = y[i] + 0.5 * dt * k2[i]
-    ok &= deriv(t + 0.5 * dt, tmp, z, p, mode, t0, h, x0, w, newest, k3)
-    for i in range(nx):
-        tmp[i] = y[i] + dt * k3[i]
-    ok &= deriv(t + dt, tmp, z, p, mode, t0, h, x0, w, newest, k4)
-    for i in range(nx):
-        out[i] = y[i] + (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    return ok
 
 @jit
+def new_work(nx, size):
+    nd, ng, nu = max(n_delays, 1), max(n_guards, 1), n_inputs
+    return Work(np.zeros(nu), np.zeros(nd), np.zeros(nd), np.zeros(nx), np.zeros(nu), np.zeros(nu),
+                np.zeros((size, nx)), np.zeros((size, nx)), np.empty((4, nx)), np.empty(nx), np.empty(nx),
+                np.empty(nx), np.empty(nx), np.empty(ng), np.empty(ng), np.full(ng, np.nan),
+                np.full(EVENT_WINDOW, -np.inf))
+
+
+@glue
+def copy(src, dst):
+    # a loop: slice assignment may allocate a temporary, which functions without reference
+    # counting cannot
+    for i in range(dst.shape[0]):
+        dst[i] = src[i]
+
+
+@glue
+def ring_slot(s, t0, h, newest, size):
+    """Where the time s lies among the grid points, s = t0 + (m + th) h, and whether the ring holds
+    that interval (False when s reaches into the step being taken or has left the ring)."""
+    pos = (s - t0) / h
+    m = int(math.floor(pos + 1e-9))
+    th = max(pos - m, 0.0)
+    held = not (m > newest or (m == newest and th > 1e-9) or newest - m >= size - 1)
+    return m, th, held
+
+
+@glue
+def ring_value(m, th, h, newest, w, j):
+    """State j at t0 + (m + th) h: the grid value, or the cubic Hermite interpolant of an interval."""
+    size = w.ring_x.shape[0]
+    if m == newest:
+        return w.ring_x[m % size, j]
+    a0, a1 = m % size, (m + 1) % size
+    return hermite(th, h, w.ring_x[a0, j], w.ring_f[a0, j], w.ring_x[a1, j], w.ring_f[a1, j])
+
+
+@glue
+def hermite_weights(th, dt):
+    """The weights of y0, f0, y1, f1 in hermite(th, dt, y0, f0, y1, f1), rounded as it rounds them."""
+    th2 = th * th
+    th3 = th2 * th
+    return 2 * th3 - 3 * th2 + 1, (th3 - 2 * th2 + th) * dt, -2 * th3 + 3 * th2, (th3 - th2) * dt
+
+
+@glue
+def delayed_shared(s, t0, h, x0, p, w, newest):
+    """Fill w.xd when every delay reads the time s (one shared lag): the interval and the
+    interpolation weights are found once for all."""
+    if s <= t0:
+        history(s, t0, x0, p, w.hist)
+        for i in range(n_delays):
+            w.xd[i] = w.hist[delay_states[i]]
+        return True
+    size = w.ring_x.shape[0]
+    m, th, held = ring_slot(s, t0, h, newest, size)
+    if not held:
+        return False
+    a0, a1 = m % size, (m + 1) % size
+    if m == newest:
+        for i in range(n_delays):
+            w.xd[i] = w.ring_x[a0, delay_states[i]]
+        return True
+    c0, c1, c2, c3 = hermite_weights(th, h)
+    for i in range(n_delays):
+        j = delay_states[i]
+        w.xd[i] = c0 * w.ring_x[a0, j] + c1 * w.ring_f[a0, j] + c2 * w.ring_x[a1, j] + c3 * w.ring_f[a1, j]
+    return True
+
+
+@glue
+def delayed_each(t, y, z, p, t0, h, x0, w, newest):
+    """Fill w.xd with the delayed states at t, each at its own lag; False if a lag reaches into
+    the current step."""
+    lags(t, y, z, p, w.lag)
+    for i in range(n_delays):
+        s = t - w.lag[i]
+        j = delay_states[i]
+        if s <= t0:
+            history(s, t0, x0, p, w.hist)
+            w.xd[i] = w.hist[j]
+            continue
+        m, th, held = ring_slot(s, t0, h, newest, w.ring_x.shape[0])
+        if not held:
+            return False
+        w.xd[i] = ring_value(m, th, h, newest, w, j)
+    return True
+
+
+@glue
+def delayed_shared_lag(t, y, z, p, t0, h, x0, w, newest):
+    """delayed_each() when every delay has the one constant lag shared_lag."""
+    return delayed_shared(t - shared_lag, t0, h, x0, p, w, newest)
+
+
+@glue
+def no_delays(t, y, z, p, t0, h, x0, w, newest):
+    return True
+
+
+# the lookup this system needs, chosen here so that numba compiles only that one
+delayed = no_delays if n_delays == 0 else delayed_shared_lag if shared_lag > 0.0 else delayed_each
+
+
+@glue
+def input_values(t, y, z, p, t0, h, x0, w, newest, u):
+    """The inputs at (t, y) into u (with the delayed states they read); False as for delayed()."""
+    ok = delayed(t, y, z, p, t0, h, x0, w, newest) if inputs_read_delays else True
+    inputs(t, y, w.xd, z, p, u)
+    return ok
+
+
+@glue
+def deriv(t, y, z, p, mode, t0, h, x0, w, newest, u, out):
+    """The vector field at (t, y) into out, the inputs into u; False as for delayed()."""
+    ok = input_values(t, y, z, p, t0, h, x0, w, newest, u)
+    rhs(t, y, u, p, mode, out)
+    return ok
+
+
+@glue
+def guards_at(t, y, z, p, mode, t0, h, x0, w, newest, g):
+    input_values(t, y, z, p, t0, h, x0, w, newest, w.u)
+    guard_conditions(t, y, w.u, z, p, mode, g)
+
+
+@glue
+def rk4(t, y, dt, z, p, mode, t0, h, x0, w, newest, out):
+    """RK4 from (t, y) over dt with w.k[0] = f(t, y); the last stage's inputs stay in w.u_end."""
+    # explicit loops: array expressions would allocate a temporary at every stage; one loop over
+    # the stages: numba inlines the field once
+    nx = n_states  # a constant: LLVM unrolls and vectorises the loops over the state
+    ok = True
+    for s in range(1, 4):
+        c = 1.0 if s == 3 else 0.5
+        for i in range(nx):
+            w.tmp[i] = y[i] + c * dt * w.k[s - 1, i]
+        u = w.u_end if s == 3 else w.u_mid
+        if s == 2 and not inputs_read_state:  # the inputs at t + dt/2 are those of stage 1
+            rhs(t + c * dt, w.tmp, u, p, mode, w.k[s])
+        else:
+            ok &= deriv(t + c * dt, w.tmp, z, p, mode, t0, h, x0, w, newest, u, w.k[s])
+    for i in range(nx):
+        out[i] = y[i] + (dt / 6.0) * (w.k[0, i] + 2.0 * w.k[1, i] + 2.0 * w.k[2, i] + w.k[3, i])
+    return ok
+
+
+@glue
+def guards_at_end(t, y, z, p, mode, t0, h, x0, w, newest, g):
+    """Guards at the end of an RK4 step just taken to (t, y): its last inputs serve when they do
+    not depend on the state."""
+    if inputs_read_state:
+        guards_at(t, y, z, p, mode, t0, h, x0, w, newest, g)
+    else:
+        guard_conditions(t, y, w.u_end, z, p, mode, g)
+
+
+@glue
+def arm(g, armed):
+    """Guards armed with their sign at the start of a step (NaN: inactive; 0: keep the last sign)."""
+    for k in range(n_guards):
+        if math.isnan(g[k]):
+            armed[k] = np.nan
+        elif g[k] != 0.0:
+            armed[k] = g[k]
+
+
+@glue
+def crosses(k, g_end, g_armed):
+    """Whether guard k, armed with sign g_armed, has crossed zero in its direction by g_end."""
+    if math.isnan(g_end) or math.isnan(g_armed) or g_armed == 0.0:
+        return False
+    if g_end != 0.0 and (g_end > 0.0) == (g_armed > 0.0):
+        return False
+    rising = g_armed < 0.0
+    return not ((directions[k] == 1 and not rising) or (directions[k] == -1 and rising))
+
+
+@glue
+def any_crossing(w):
+    for k in range(n_guards):
+        if crosses(k, w.g_b[k], w.armed[k]):
+            return True
+    return False
+
+
+@lean
+def deriv_call(t, y, z, p, mode, t0, h, x0, w, newest, u, out):
+    """deriv() as a call, for the event path (numba inlines @glue at every call site)."""
+    return deriv(t, y, z, p, mode, t0, h, x0, w, newest, u, out)
+
+
+@lean
+def guards_call(t, y, z, p, mode, t0, h, x0, w, newest, g):
+    """guards_at() as a call, for the event path and the first step."""
+    guards_at(t, y, z, p, mode, t0, h, x0, w, newest, g)
+
+
+@lean
+def rk4_call(t, y, dt, z, p, mode, t0, h, x0, w, newest, out):
+    """rk4() as a call, for the sub-step to a crossing."""
+    return rk4(t, y, dt, z, p, mode, t0, h, x0, w, newest, out)
+
+
+@lean
 def locate(k, ta, xa, fa, tb, xb, fb, glo, ghi, z, p, mode, t0, h, x0, w, newest, g):
     """Crossing time of guard k in (ta, tb] on the Hermite interpolant (Illinois method)."""
     lo, hi = ta, tb
     dt = tb - ta
-    tmp = w[9]
     side = 0
     for _ in range(ROOT_ITERATIONS):
         if hi - lo <= ROOT_RTOL * max(1.0, abs(hi)):
@@ -88,8 +270,8 @@ def locate(k, ta, xa, fa, tb, xb, fb, glo, ghi, z, p, mode, t0, h, x0, w, newest
         if not (lo < tm < hi):
             tm = 0.5 * (lo + hi)
         for i in range(xa.shape[0]):
-            tmp[i] = hermite((tm - ta) / dt, dt, xa[i], fa[i], xb[i], fb[i])
-        guards_at(tm, tmp, z, p, mode, t0, h, x0, w, newest, g)
+            w.tmp[i] = hermite((tm - ta) / dt, dt, xa[i], fa[i], xb[i], fb[i])
+        guards_call(tm, w.tmp, z, p, mode, t0, h, x0, w, newest, g)
         gm = g[k]
         if gm == 0.0:
             return tm
@@ -105,105 +287,133 @@ def locate(k, ta, xa, fa, tb, xb, fb, glo, ghi, z, p, mode, t0, h, x0, w, newest
             side = -1
     return hi
 
-@jit
-def member(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_lag, max_rate,
-           out_x, out_mode, j):
-    nx = x.shape[0]
-    x0 = x.copy()
-    size = int(math.ceil(max_lag / h)) + 3 if n_delays > 0 else 2
-    w = (np.zeros(n_inputs), np.zeros(max(n_delays, 1)), np.zeros(max(n_delays, 1)), np.zeros(nx),
-         np.zeros((size, nx)), np.zeros((size, nx)), np.empty(nx), np.empty(nx), np.empty(nx),
-         np.empty(nx))
-    ring_x, ring_f = w[4], w[5]
-    k1, fb, xs, xe = np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx)
-    ng = max(n_guards, 1)
-    g_a, g_b, armed = np.empty(ng), np.empty(ng), np.full(ng, np.nan)
-    times = np.full(EVENT_WINDOW, -np.inf)
+
+@lean
+def first_crossing(ta, x, tb, z, p, mode, t0, h, x0, w, newest):
+    """The guard that crosses first in (ta, tb] in its direction, and when: (-1, tb) if none."""
+    first, t_first = -1, tb
+    for k in range(n_guards):
+        if not crosses(k, w.g_b[k], w.armed[k]):
+            continue
+        if first < 0:
+            deriv_call(tb, w.xs, z, p, mode, t0, h, x0, w, newest, w.u, w.fb)
+        tk = tb if w.g_b[k] == 0.0 else locate(k, ta, x, w.k[0], tb, w.xs, w.fb, w.armed[k], w.g_b[k],
+                                               z, p, mode, t0, h, x0, w, newest, w.g_a)
+        if tk < t_first or first < 0:
+            first, t_first = k, tk
+    return first, t_first
+
+
+@lean
+def take_event(k, tk, ta, x, z, p, mode, t0, h, x0, w, newest, max_rate, n_events):
+    """Integrate from ta to guard k's crossing at tk, apply its jump and re-arm the guards.
+
+    Returns (delays ok, status, mode, events so far); x and w.k[0] then hold the state and the
+    field just after the jump."""
+    ok = rk4_call(ta, x, tk - ta, z, p, mode, t0, h, x0, w, newest, w.xe)
+    copy(w.xe, x)
+    guards_call(tk, x, z, p, mode, t0, h, x0, w, newest, w.g_a)
+    mode = jump(k, tk, x, w.u, z, p, mode)
+    n_events += 1
+    status = Status.SUCCESS
+    slot = n_events % EVENT_WINDOW
+    if tk - w.times[slot] < EVENT_WINDOW / max_rate:
+        status = Status.EVENT_CAP
+    w.times[slot] = tk
+    if terminal[k]:
+        status = Status.TERMINATED
+    if status != Status.SUCCESS:
+        return ok, status, mode, n_events
+    guards_call(tk, x, z, p, mode, t0, h, x0, w, newest, w.g_a)
+    copy(w.g_a, w.armed)
+    deriv_call(tk, x, z, p, mode, t0, h, x0, w, newest, w.u, w.k[0])
+    # the guard that fired sits at zero: arm it with its sign a nudge later along the new motion,
+    # so it cannot fire again at the reset point but sees the next crossing
+    nudge = 1e-7 * h
+    for i in range(x.shape[0]):
+        w.xe[i] = x[i] + nudge * w.k[0][i]
+    guards_call(tk + nudge, w.xe, z, p, mode, t0, h, x0, w, newest, w.g_a)
+    w.armed[k] = w.g_a[k]
+    return ok, status, mode, n_events
+
+
+@lean
+def integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_rate, out_x, out_mode, j,
+              x0, w):
+    """The steps of member j from x (in place, x0 its initial copy); returns (status, events, mode)."""
+    nx = n_states  # a constant: LLVM unrolls and vectorises the loops over the state
+    size = w.ring_x.shape[0]
     n_events = 0
     status = Status.SUCCESS
+    # the ring row of step n (n % size) and the steps to the next save, counted rather than divided
+    row, to_save = 0, 0
     for n in range(n_steps + 1):
         t = t0 + n * h
-        if n % save_every == 0:
-            out_x[n // save_every, j, :] = x
+        if to_save == 0:
+            for i in range(nx):
+                out_x[n // save_every, j, i] = x[i]
             out_mode[n // save_every, j] = mode
+            to_save = save_every
+        to_save -= 1
         if n == n_steps or status != Status.SUCCESS:
             break
-        ring_x[n % size, :] = x
-        ok = deriv(t, x, z, p, mode, t0, h, x0, w, n, k1)
-        if has_sample and n % sample_every == 0:
-            sample(n // sample_every, t, x, w[1], z, p, key)
-            deriv(t, x, z, p, mode, t0, h, x0, w, n, k1)
-        ring_f[n % size, :] = k1
+        for i in range(nx):
+            w.ring_x[row, i] = x[i]
+        sampling = has_sample and n % sample_every == 0
+        ok = True
+        if sampling:
+            ok = delayed(t, x, z, p, t0, h, x0, w, n)
+            sample(n // sample_every, t, x, w.xd, z, p, key)
+        if n > 0 and not inputs_read_state and not sampling:
+            copy(w.u_end, w.u)  # the inputs at t are the last step's end inputs
+            rhs(t, x, w.u, p, mode, w.k[0])
+        else:
+            ok &= deriv(t, x, z, p, mode, t0, h, x0, w, n, w.u, w.k[0])
+        for i in range(nx):
+            w.ring_f[row, i] = w.k[0][i]
         if n_guards > 0:
-            guards_at(t, x, z, p, mode, t0, h, x0, w, n, g_a)
-            for k in range(n_guards):
-                if math.isnan(g_a[k]):
-                    armed[k] = np.nan
-                elif g_a[k] != 0.0:
-                    armed[k] = g_a[k]
+            if n == 0 or sampling:
+                guards_call(t, x, z, p, mode, t0, h, x0, w, n, w.g_a)
+                arm(w.g_a, w.armed)
+            else:  # the guards here are those at the last step's end
+                arm(w.g_b, w.armed)
         ta, tb = t, t0 + (n + 1) * h
         for _ in range(MAX_EVENTS_PER_STEP + 1):
-            ok &= rk4(ta, x, tb - ta, k1, z, p, mode, t0, h, x0, w, n, xs)
+            ok &= rk4(ta, x, tb - ta, z, p, mode, t0, h, x0, w, n, w.xs)
             if n_guards == 0:
                 break
-            guards_at(tb, xs, z, p, mode, t0, h, x0, w, n, g_b)
-            first, t_first = -1, tb
-            for k in range(n_guards):
-                if math.isnan(g_b[k]) or math.isnan(armed[k]) or armed[k] == 0.0:
-                    continue
-                if g_b[k] != 0.0 and (g_b[k] > 0.0) == (armed[k] > 0.0):
-                    continue
-                rising = armed[k] < 0.0
-                if (directions[k] == 1 and not rising) or (directions[k] == -1 and rising):
-                    continue
-                if first < 0:
-                    deriv(tb, xs, z, p, mode, t0, h, x0, w, n, fb)
-                tk = tb if g_b[k] == 0.0 else locate(k, ta, x, k1, tb, xs, fb, armed[k], g_b[k],
-                                                     z, p, mode, t0, h, x0, w, n, g_a)
-                if tk < t_first or first < 0:
-                    first, t_first = k, tk
-            if first < 0:
+            guards_at_end(tb, w.xs, z, p, mode, t0, h, x0, w, n, w.g_b)
+            if not any_crossing(w):
                 break
             if _ == MAX_EVENTS_PER_STEP:
                 status = Status.EVENT_CAP
                 break
-            ok &= rk4(ta, x, t_first - ta, k1, z, p, mode, t0, h, x0, w, n, xe)
-            x[:] = xe
-            guards_at(t_first, x, z, p, mode, t0, h, x0, w, n, g_a)
-            mode = jump(first, t_first, x, w[0], z, p, mode)
-            n_events += 1
-            slot = n_events % EVENT_WINDOW
-            if t_first - times[slot] < EVENT_WINDOW / max_rate:
-                status = Status.EVENT_CAP
-            times[slot] = t_first
-            if terminal[first]:
-                status = Status.TERMINATED
+            first, t_first = first_crossing(ta, x, tb, z, p, mode, t0, h, x0, w, n)
+            event_ok, status, mode, n_events = take_event(first, t_first, ta, x, z, p, mode, t0, h, x0, w, n,
+                                                          max_rate, n_events)
+            ok &= event_ok
             if status != Status.SUCCESS:
                 break
-            guards_at(t_first, x, z, p, mode, t0, h, x0, w, n, g_a)
-            for k in range(n_guards):
-                armed[k] = g_a[k]
             ta = t_first
-            deriv(ta, x, z, p, mode, t0, h, x0, w, n, k1)
-            # the guard that fired sits at zero: arm it with its sign a nudge later along the
-            # new motion, so it cannot fire again at the reset point but sees the next crossing
-            nudge = 1e-7 * h
-            for i in range(nx):
-                xe[i] = x[i] + nudge * k1[i]
-            guards_at(ta + nudge, xe, z, p, mode, t0, h, x0, w, n, g_a)
-            armed[first] = g_a[first]
         if status == Status.SUCCESS:
-            x[:] = xs
-            if n_guards > 0:
-                for k in range(n_guards):
-                    if not math.isnan(g_b[k]) and g_b[k] != 0.0 and not math.isnan(armed[k]):
-                        armed[k] = g_b[k]
+            copy(w.xs, x)
         if not ok:
             status = Status.DELAY_OUT_OF_RANGE
         for i in range(nx):
             if not math.isfinite(x[i]):
                 status = Status.NON_FINITE
+        row = row + 1 if row + 1 < size else 0
     return status, n_events, mode
+
+
+@jit
+def member(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_lag, max_rate,
+           out_x, out_mode, j):
+    """One member: its buffers (the ring holds max_lag [s] of steps), then integrate()."""
+    size = int(math.ceil(max_lag / h)) + 3 if n_delays > 0 else 2
+    w = new_work(n_states, size)
+    return integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_rate, out_x, out_mode, j,
+                     x.copy(), w)
 
 
 @parallel
