@@ -17,12 +17,13 @@ sample instants of the system's discrete update.
 # A template: rigdyn.integrate.assemble prepends, for one system, the dispatch functions (field,
 # guard_values, jump), the system's kernels (sample, lags, history) and constants (directions,
 # terminal, n_guards, n_delays, n_inputs, delay_states, has_sample); rigdyn.core.codegen binds
-# the decorators jit, inline and parallel and compiles the file once per system structure.
+# the decorators jit, inline and parallel and compiles the file once per system structure. The
+# per-stage helpers are @glue (assemble.LEAN): inlined by numba, so a stage passes no arrays in a call.
 # ruff: noqa: F821
 
 from rigdyn.integrate.numerics import A, B, C, E, EVENT_WINDOW, INTERIOR, P, ROOT_ITERATIONS, dense
 
-@inline
+@glue
 def delayed(t, y, z, p, t0, x0, hist, n_hist, w):
     """Fill w[1] with delayed states at t from the step history (binary search)."""
     if n_delays == 0:
@@ -50,12 +51,12 @@ def delayed(t, y, z, p, t0, x0, hist, n_hist, w):
         q = hq[lo]
         xd[i] = hy[lo, j] + hh[lo] * th * (q[j, 0] + th * (q[j, 1] + th * (q[j, 2] + th * q[j, 3])))
 
-@inline
+@glue
 def deriv(t, y, z, p, mode, t0, x0, hist, n_hist, w, out):
     delayed(t, y, z, p, t0, x0, hist, n_hist, w)
     field(t, y, w[1], z, p, mode, w[0], out)
 
-@inline
+@glue
 def guards_at(t, y, z, p, mode, t0, x0, hist, n_hist, w, g):
     delayed(t, y, z, p, t0, x0, hist, n_hist, w)
     guard_values(t, y, w[1], z, p, mode, w[0], g)
