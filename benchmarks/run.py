@@ -293,7 +293,7 @@ def w5_scipy(members: int, duration: float, size: str) -> dict:
     out = [scipy_member(*settings[i], duration) for i in picks]
     per_member = (time.perf_counter() - start) / len(picks)
     return {"wall_s": per_member * len(settings), "steps": int(round(len(settings) * duration / 1e-3)),
-            "extrapolated_from": len(picks), "output": out}
+            "extrapolated_from": len(picks), "output": out, "members": picks.tolist()}
 
 
 def member_grid(members: int) -> tuple[int, int]:
@@ -383,7 +383,7 @@ def agreement(workload: str, rigdyn: dict, other: dict) -> str:
     if "output" not in rigdyn or "output" not in other or workload not in ("W1", "W2", "W5"):
         return ""
     ours = np.asarray(rigdyn["output"], dtype=float)
-    if workload == "W2" and "members" in other:
+    if "members" in other:  # the reference ran a subset: compare those members
         ours = ours[np.asarray(other["members"])]
     theirs = np.asarray(other["output"], dtype=float)
     ours = ours[: theirs.size]
@@ -414,9 +414,9 @@ def print_table(rows: list[dict]) -> None:
               f"{fmt(ratio, '9.2f')}  {note}")
 
 
-def scaling(size: str) -> None:
+def scaling(size: str, binary: Path | None, work: Path) -> None:
     """W1 throughput against members (2 threads) and threads (1000 members)."""
-    steps = 2_000 if size == "quick" else 10_000
+    steps = 2_000 if size == "quick" else 40_000
     counts = (250, 1000) if size == "quick" else (250, 1000, 4000, 16000)
     print(f"\nW1 scaling ({steps} steps per member):")
     rates = {}
@@ -430,6 +430,10 @@ def scaling(size: str) -> None:
     two = measure("W1:rigdyn", size, 2, ["--members", "1000", "--steps", str(steps)])
     print(f"  1000 members: 1 thread {one['wall_s']:.2f} s, 2 threads {two['wall_s']:.2f} s, "
           f"speed-up {one['wall_s'] / two['wall_s']:.2f}")
+    if binary is not None:  # what the hardware allows: the same two runs of the C reference
+        c_one, c_two = (w1_c(binary, 1000, steps, n, work) for n in (1, 2))
+        print(f"  C reference, 1000 members: 1 thread {c_one['wall_s']:.2f} s, 2 threads {c_two['wall_s']:.2f} s, "
+              f"speed-up {c_one['wall_s'] / c_two['wall_s']:.2f}")
 
 
 def compile_times() -> None:
@@ -512,7 +516,7 @@ def main() -> int:
     print("\nvs rigdyn: the reference's wall time over rigdyn's (above 1: rigdyn is faster). Compile: the "
           "first call on a tiny input (numba cache load when warm).")
     if args.scaling:
-        scaling(size)
+        scaling(size, binary, work)
     if args.compile:
         compile_times()
     if args.json:
