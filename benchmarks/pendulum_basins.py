@@ -25,14 +25,13 @@ from scipy.integrate import solve_ivp
 from rigdyn.analysis.basins import basins_of_attraction
 from rigdyn.analysis.rotation import MOTION_NAMES, classify_motion, motion_features
 from rigdyn.pendulum import presets
+from rigdyn.pendulum.basins import cell_centres
 from rigdyn.pendulum.model import (OMEGA, THETA, PendulumRigParams, harmonic_forcing, initial_state,
                                    nondimensional_rhs, pendulum_system, to_nondimensional)
 
 
 def grid(n: int) -> tuple[np.ndarray, np.ndarray]:
-    theta = -math.pi + (np.arange(n) + 0.5) * 2 * math.pi / n
-    velocity = 3.0 * (-1 + (2 * np.arange(n) + 1) / n)
-    return theta, velocity
+    return cell_centres(n, n, 3.0)
 
 
 def engine(n, p, periods, steps, workers):

@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import shutil
 import subprocess
@@ -98,14 +97,9 @@ def w1_rigdyn(members: int, steps: int, workers: int | None) -> dict:
             "output": runs.rotation[:, 0].tolist()}
 
 
-def nondimensional_wave_rhs(gamma: float, amp2: np.ndarray, nu: np.ndarray, phi: np.ndarray):
-    def rhs(tau, s):
-        return [s[1], -gamma * s[1] - (1.0 - np.dot(amp2, np.cos(nu * tau + phi))) * math.sin(s[0])]
-    return rhs
-
-
 def w1_scipy(members: int, steps: int, size: str) -> dict:
     from scipy.integrate import solve_ivp
+    from wave_study import nondimensional_wave_rhs
 
     from rigdyn.pendulum.waves import WAVE_GAMMA
 
@@ -152,12 +146,6 @@ def w1_c(binary: Path, members: int, steps: int, workers: int, work: Path) -> di
 
 # --- W2: basins -------------------------------------------------------------------------------------------
 
-def w2_grid(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """theta [rad] and theta' [1] at the cell centres (the C reference's grid)."""
-    theta = -math.pi + (np.arange(n) + 0.5) * 2 * math.pi / n
-    return theta, 3.0 * (-1 + (2 * np.arange(n) + 1) / n)
-
-
 def w2_sense(labels: np.ndarray) -> np.ndarray:
     """+1 anticlockwise, -1 clockwise, 0 anything else (the C reference's label)."""
     from rigdyn.analysis.rotation import Motion
@@ -167,12 +155,12 @@ def w2_sense(labels: np.ndarray) -> np.ndarray:
 
 def w2_rigdyn(grid: int, periods: int, workers: int | None) -> dict:
     from rigdyn.pendulum import presets
-    from rigdyn.pendulum.basins import pendulum_basins
+    from rigdyn.pendulum.basins import cell_centres, pendulum_basins
     from rigdyn.pendulum.model import harmonic_forcing
 
     pendulum = presets.rig(0.01)
     forcing = harmonic_forcing(0.2, w=2.0, pendulum=pendulum)
-    theta, velocity = w2_grid(grid)
+    theta, velocity = cell_centres(grid, grid, 3.0)  # the C reference's grid
 
     def run(t, v, n_periods):
         return pendulum_basins(pendulum, forcing, t, v * pendulum.natural_frequency, periods=n_periods,
@@ -191,7 +179,9 @@ def w2_rigdyn(grid: int, periods: int, workers: int | None) -> dict:
 def w2_scipy(grid: int, periods: int, size: str) -> dict:
     from pendulum_basins import scipy_loop
 
-    theta, velocity = w2_grid(grid)
+    from rigdyn.pendulum.basins import cell_centres
+
+    theta, velocity = cell_centres(grid, grid, 3.0)
     picks = np.random.default_rng(0).choice(grid * grid, size=SCIPY_MEMBERS[size], replace=False)
     rows, cols = np.unravel_index(picks, (grid, grid))
     labels, per_member = scipy_loop(np.column_stack([theta[cols], velocity[rows]]), 0.2, periods)
@@ -285,23 +275,15 @@ def w5_rigdyn(members: int, duration: float, workers: int | None) -> dict:
 
 
 def w5_scipy(members: int, duration: float, size: str) -> dict:
-    from drill_ensemble import grid, scipy_member
+    from drill_ensemble import scipy_member, w5_grid
 
-    settings = grid(*member_grid(members))
+    settings = w5_grid(members)  # the settings run_w5 integrates
     picks = np.linspace(0, len(settings) - 1, SCIPY_MEMBERS[size]).round().astype(int)
     start = time.perf_counter()
     out = [scipy_member(*settings[i], duration) for i in picks]
     per_member = (time.perf_counter() - start) / len(picks)
     return {"wall_s": per_member * len(settings), "steps": int(round(len(settings) * duration / 1e-3)),
             "extrapolated_from": len(picks), "output": out, "members": picks.tolist()}
-
-
-def member_grid(members: int) -> tuple[int, int]:
-    """(speeds, gains) of W5's grid: 1000 = 40 x 25; smaller sizes as square as the count allows."""
-    if members == 1000:
-        return 40, 25
-    speeds = max(1, int(math.sqrt(members)))
-    return speeds, max(1, members // speeds)
 
 
 # --- running and reporting ------------------------------------------------------------------------------------
@@ -395,7 +377,7 @@ def agreement(workload: str, rigdyn: dict, other: dict) -> str:
 
 
 def fmt(value, spec):
-    return format(value, spec) if isinstance(value, (int, float)) and value is not None else "-"
+    return format(value, spec) if isinstance(value, (int, float)) else "-"
 
 
 def print_table(rows: list[dict]) -> None:

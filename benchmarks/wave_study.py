@@ -30,6 +30,13 @@ from rigdyn.pendulum.study import CASES, WaveStudyConfig, run_study
 from rigdyn.pendulum.waves import initial_states, member_phases
 
 
+def nondimensional_wave_rhs(gamma: float, amp2: np.ndarray, nu: np.ndarray, phi: np.ndarray):
+    """Eq. 6.15 uncontrolled, y''(tau) = -sum A_k cos(nu_k tau + phi_k) summed with cos: a user's rhs."""
+    def rhs(tau, s):
+        return [s[1], -gamma * s[1] - (1.0 - np.dot(amp2, np.cos(nu * tau + phi))) * math.sin(s[0])]
+    return rhs
+
+
 def scipy_seconds(config: WaveStudyConfig, case: str, members: int, rtol: float) -> tuple[float, float]:
     """Mean wall time [s] of one uncontrolled 100 s trajectory with solve_ivp, and its mean R."""
     case_config = config.case_config(case)
@@ -42,11 +49,7 @@ def scipy_seconds(config: WaveStudyConfig, case: str, members: int, rtol: float)
     start = time.perf_counter()
     rotation = []
     for phi, x in zip(phases, x0):
-        def rhs(tau, s, phi=phi):
-            ydd = -np.dot(amp2, np.cos(nu * tau + phi))
-            return [s[1], -config.gamma * s[1] - (1.0 + ydd) * math.sin(s[0])]
-
-        sol = solve_ivp(rhs, (0.0, tau2), x, rtol=rtol, atol=rtol * 1e-2, t_eval=[tau2])
+        sol = solve_ivp(nondimensional_wave_rhs(config.gamma, amp2, nu, phi), (0.0, tau2), x, rtol=rtol, atol=rtol * 1e-2, t_eval=[tau2])
         rotation.append(abs(sol.y[0, -1] - x[0]) / (2.0 * tau2))
     return (time.perf_counter() - start) / members, float(np.mean(rotation))
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import subprocess
 from pathlib import Path
 
@@ -23,6 +22,7 @@ import numpy as np
 from rigdyn.analysis.basins import basins_of_attraction
 from rigdyn.analysis.rotation import MOTION_NAMES, classify_motion, motion_features
 from rigdyn.pendulum import presets
+from rigdyn.pendulum.basins import cell_centres
 from rigdyn.pendulum.model import OMEGA, THETA, PendulumRigParams, harmonic_forcing, initial_state, pendulum_system
 from rigdyn.pendulum.predictive import run_wave_pendulums
 from rigdyn.pendulum.study import WaveStudyConfig
@@ -31,12 +31,6 @@ from rigdyn.pendulum.waves import initial_states, member_phases
 WAVE = {"case": "c", "members": 32, "duration_s": 20.0, "step_s": 1e-3, "seed": 0}
 BASINS = {"n": 24, "gamma": 0.01, "w": 2.0, "p_values": [0.08, 0.2], "periods": 150, "steps_per_period": 100,
           "record": 17, "extend": 2, "rest_amplitude": 0.1, "velocity_max": 3.0}
-
-
-def basin_grid(n: int, velocity_max: float) -> tuple[np.ndarray, np.ndarray]:
-    """theta [rad] and theta' = omega / w_n [1] at the cell centres of the Fig. 6.3 grid."""
-    theta = -math.pi + (np.arange(n) + 0.5) * 2 * math.pi / n
-    return theta, velocity_max * (-1 + (2 * np.arange(n) + 1) / n)
 
 
 def wave_values() -> dict:
@@ -54,7 +48,7 @@ def wave_values() -> dict:
 def basin_values() -> dict:
     pendulum = presets.rig(BASINS["gamma"])
     w_n = pendulum.natural_frequency
-    theta, velocity = basin_grid(BASINS["n"], BASINS["velocity_max"])
+    theta, velocity = cell_centres(BASINS["n"], BASINS["n"], BASINS["velocity_max"])
     labels = {}
     for p in BASINS["p_values"]:
         forcing = harmonic_forcing(p, w=BASINS["w"], pendulum=pendulum)

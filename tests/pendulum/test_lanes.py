@@ -13,11 +13,11 @@ import pytest
 from rigdyn.errors import ConfigError
 from rigdyn.integrate.ensemble import simulate_ensemble
 from rigdyn.pendulum import presets
-from rigdyn.pendulum.basins import pendulum_basins
+from rigdyn.pendulum.basins import cell_centres, pendulum_basins
 from rigdyn.pendulum.lanes import LANES, strobe_lanes
 from rigdyn.pendulum.model import OMEGA, THETA, PendulumRigParams, harmonic_forcing, initial_state, pendulum_system
 
-from regression_values import BASINS, basin_grid, wave_values
+from regression_values import BASINS, wave_values
 
 REFERENCE = json.loads(Path(__file__).with_name("regression_values.json").read_text())
 
@@ -36,7 +36,7 @@ def test_basin_labels_reproduce_the_generic_engine():
     """Lane basins against the generic engine's labels on the same grid (rounding decides only points on
     basin boundaries: at most 1 % may differ)."""
     pendulum = presets.rig(BASINS["gamma"])
-    theta, velocity = basin_grid(BASINS["n"], BASINS["velocity_max"])
+    theta, velocity = cell_centres(BASINS["n"], BASINS["n"], BASINS["velocity_max"])
     for p in BASINS["p_values"]:
         basins = pendulum_basins(pendulum, harmonic_forcing(p, w=BASINS["w"], pendulum=pendulum), theta,
                                  velocity * pendulum.natural_frequency, periods=BASINS["periods"],

@@ -22,7 +22,14 @@ from rigdyn.errors import ConfigError, Status
 from rigdyn.pendulum.lanes import strobe_lanes
 from rigdyn.pendulum.model import OMEGA, THETA, HarmonicForcing, PendulumParams, to_nondimensional
 
-__all__ = ["pendulum_basins"]
+__all__ = ["cell_centres", "pendulum_basins"]
+
+
+def cell_centres(n_theta: int, n_velocity: int, velocity_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """The Fig. 6.3 grid: theta [rad] at the centres of n_theta cells of [-pi, pi), and theta' [1]
+    (= omega / w_n) at the centres of n_velocity cells of [-velocity_max, velocity_max]."""
+    theta = -math.pi + (np.arange(n_theta) + 0.5) * 2 * math.pi / n_theta
+    return theta, velocity_max * (-1 + (2 * np.arange(n_velocity) + 1) / n_velocity)
 
 
 def pendulum_basins(

@@ -24,7 +24,7 @@ from rigdyn.analysis.rotation import MOTION_NAMES, Motion
 from rigdyn.config import Config
 from rigdyn.errors import ConfigError
 from rigdyn.pendulum import presets
-from rigdyn.pendulum.basins import pendulum_basins
+from rigdyn.pendulum.basins import cell_centres, pendulum_basins
 from rigdyn.pendulum.model import harmonic_forcing
 from rigdyn.pendulum.orbits import continue_in_p, find_rotating_orbit
 from rigdyn.plots import pendulum as plots
@@ -82,8 +82,7 @@ def basins_dataset(config: BasinsConfig, *, workers: int) -> xr.Dataset:
     """Basin labels at every p, the rotating orbit where it exists, and the branch down to its fold."""
     pendulum = presets.rig(config.gamma)
     w_n = pendulum.natural_frequency
-    theta = -math.pi + (np.arange(config.n_theta) + 0.5) * 2 * math.pi / config.n_theta
-    velocity_nd = config.velocity_max * (-1 + (2 * np.arange(config.n_velocity) + 1) / config.n_velocity)
+    theta, velocity_nd = cell_centres(config.n_theta, config.n_velocity, config.velocity_max)
     start = find_rotating_orbit(pendulum, harmonic_forcing(config.continuation_from_p, w=config.w, pendulum=pendulum))
     branch = continue_in_p(pendulum, start, step=config.continuation_step)
     labels, fractions, orbit_points = [], [], []
