@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from scipy import integrate
+from scipy import integrate, optimize
 
 from rigdyn.errors import ConfigError
 from rigdyn.waves import Jonswap, PiersonMoskowitz, equal_energy, uniform
@@ -43,6 +43,28 @@ def test_equal_energy_for_jonswap():
     bands = equal_energy(js, 8, 4.0)
     share = np.diff(js.cumulative(bands.edges)) / float(js.cumulative(4.0))
     np.testing.assert_allclose(share, 1 / 8, rtol=1e-10)
+
+
+def test_100_jonswap_bands_match_a_band_by_band_quadrature_inversion():
+    js = Jonswap(1.0, 0.8, gamma=3.3)
+    r, cutoff, wp = 100, 4.0, js.peak_frequency
+    f = lambda w: float(js.density(w))  # noqa: E731
+
+    def quad(a, b):
+        points = [wp] if a < wp < b else None
+        return integrate.quad(f, a, b, points=points, epsabs=0, epsrel=1e-12, limit=200)[0]
+
+    # Reference: adaptive quadrature of each band from the previous edge, Newton on its energy.
+    share = quad(0.0, cutoff) / r
+    edges = [optimize.brentq(lambda w: quad(0.0, w) - share, 0.1, cutoff, xtol=1e-14, rtol=1e-15)]
+    for _ in range(r - 2):
+        low = edges[-1]
+        edges.append(optimize.newton(lambda w: quad(low, w) - share, low + share / f(low), fprime=f,
+                                     tol=1e-15, maxiter=50))
+    bands = equal_energy(js, r, cutoff)
+    # Observed agreement 8e-15; quad's 1e-12 per band would allow about 1e-12 at the last edges.
+    np.testing.assert_allclose(bands.frequency[:-1], edges, rtol=1e-12)
+    assert bands.frequency[-1] == cutoff
 
 
 def test_uniform_bands():

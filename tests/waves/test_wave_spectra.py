@@ -7,7 +7,7 @@ import pytest
 from scipy import integrate
 
 from rigdyn.errors import ConfigError
-from rigdyn.waves import Jonswap, PiersonMoskowitz, sea_state_periods, spectral_density
+from rigdyn.waves import Jonswap, PiersonMoskowitz, sea_state, spectral_density
 
 G = 9.81
 
@@ -46,15 +46,26 @@ def test_pm_cumulative_closed_form_matches_quadrature(w):
     assert float(pm.cumulative(w)) == pytest.approx(quad_moment(pm, 0, high=w), rel=1e-10)
 
 
+@pytest.mark.parametrize("sigma", [(0.07, 0.09), (0.01, 0.02)])
+def test_jonswap_cumulative_panels_match_adaptive_quadrature(sigma):
+    js = Jonswap(1.2, 0.9, gamma=5.0, sigma_low=sigma[0], sigma_high=sigma[1])
+    w = js.peak_frequency * np.array([0.45, 0.8, 0.97, 1.0, 1.004, 1.1, 1.6, 3.0, 12.0, 80.0])
+    reference = [quad_moment(js, 0, high=x) for x in w]
+    np.testing.assert_allclose(js.cumulative(w), reference, rtol=1e-12)
+    # One call: every frequency is a panel edge, so differences are band integrals.
+    np.testing.assert_allclose(js.cumulative(w[[3, 5]]), js.cumulative(w)[[3, 5]], rtol=1e-14)
+
+
 def test_pm_periods_from_closed_form_moments():
     pm = PiersonMoskowitz(0.95)
-    periods = sea_state_periods(pm)
+    periods = sea_state(pm)
     b = pm.shape_b
     # Te = 2 pi m_-1/m0 = 2 pi B^-1/4 Gamma(5/4); Tz = 2 pi sqrt(m0/m2) = 2 pi B^-1/4 / sqrt(Gamma(1/2))
-    assert periods.energy == pytest.approx(2 * math.pi * b**-0.25 * math.gamma(1.25), rel=1e-12)
-    assert periods.zero_crossing == pytest.approx(2 * math.pi * b**-0.25 / math.sqrt(math.sqrt(math.pi)),
-                                                  rel=1e-12)
-    assert periods.zero_crossing < periods.mean < periods.energy < periods.peak
+    assert periods.energy_period == pytest.approx(2 * math.pi * b**-0.25 * math.gamma(1.25), rel=1e-12)
+    tz = 2 * math.pi * b**-0.25 / math.sqrt(math.sqrt(math.pi))
+    assert periods.zero_crossing_period == pytest.approx(tz, rel=1e-12)
+    assert (periods.zero_crossing_period < periods.mean_period < periods.energy_period
+            < periods.peak_period)
 
 
 def test_jonswap_with_gamma_one_is_the_two_parameter_pm():
@@ -82,7 +93,7 @@ def test_jonswap_peak_enhancement_and_tp_constructor():
     base = Jonswap(2.0, wp, gamma=1.0)
     ratio = float(js.density(wp) / base.density(wp))
     assert ratio == pytest.approx(3.3 * (1 - 0.287 * math.log(3.3)), rel=1e-12)
-    assert sea_state_periods(js).peak == pytest.approx(8.0, rel=1e-14)
+    assert sea_state(js).peak_period == pytest.approx(8.0, rel=1e-14)
 
 
 def test_spectral_density_dataarray_has_units():

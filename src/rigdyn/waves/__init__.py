@@ -9,6 +9,12 @@ tau = w_n t). The pipeline::
     ds = synthesise(wave, record_times(100, 0.01), seed=1, realisations=5)   # Y, Y', Y''
     rig = scale_to_rig(wave, forcing_amplitude=0.2, spectrum=spectrum)       # b_k, nu_k [1]
 
+In the conventions of the field: ``PiersonMoskowitz.from_peak_period(hs, tp)`` and
+``Jonswap.from_peak_period(hs, tp, gamma=3.3)`` are the (Hs, Tp[, gamma]) forms of IEC 61400-3 and
+DNV-RP-C205; :func:`sea_state` gives Hm0, Tp, Te, Tm01, Tz and the bandwidths of an analytic or a
+sampled spectrum (numpy in Hz or rad/s, or a DataArray with units), :func:`sea_state_from_record`
+those of an elevation record (Welch).
+
 Compiled loops take ``rig.components.amplitude``, ``.frequency`` and phases from
 :func:`random_phases` (or :func:`component_phase` on a member key) and step them with the phasor
 kernels of :mod:`rigdyn.waves.phasor`.
@@ -36,15 +42,14 @@ from rigdyn.waves.scaling import (
     table_6_1,
     table_6_1_wave,
 )
-from rigdyn.waves.spectra import (
-    G,
-    Jonswap,
-    PiersonMoskowitz,
+from rigdyn.waves.seastate import (
+    SeaState,
     SeaStatePeriods,
-    Spectrum,
+    sea_state,
+    sea_state_from_record,
     sea_state_periods,
-    spectral_density,
 )
+from rigdyn.waves.spectra import G, Jonswap, PiersonMoskowitz, Spectrum, spectral_density
 from rigdyn.waves.synthesis import (
     PHASE_STREAM,
     WaveComponents,
@@ -59,10 +64,11 @@ from rigdyn.waves.synthesis import (
 
 __all__ = [
     "G", "PHASE_STREAM", "RIG_LENGTH", "Discretisation", "Jonswap", "PiersonMoskowitz",
-    "ScaledWave", "SeaStatePeriods", "Spectrum", "Table61Case", "WaveComponents", "component_phase",
-    "elevation", "equal_energy", "natural_frequency", "periodogram_peak", "phasor_advance",
-    "phasor_advance_block", "phasor_renormalise", "phasor_renormalise_block", "phasor_rotation",
-    "phasor_start", "phasor_start_block", "random_phases", "record_times", "scale_to_rig",
-    "sea_state_periods", "spectral_density", "synthesise", "table_6_1", "table_6_1_wave", "uniform",
-    "wave_at", "wave_at_block", "wave_by_recurrence", "wave_components",
+    "ScaledWave", "SeaState", "SeaStatePeriods", "Spectrum", "Table61Case", "WaveComponents",
+    "component_phase", "elevation", "equal_energy", "natural_frequency", "periodogram_peak",
+    "phasor_advance", "phasor_advance_block", "phasor_renormalise", "phasor_renormalise_block",
+    "phasor_rotation", "phasor_start", "phasor_start_block", "random_phases", "record_times",
+    "scale_to_rig", "sea_state", "sea_state_from_record", "sea_state_periods", "spectral_density",
+    "synthesise", "table_6_1", "table_6_1_wave", "uniform", "wave_at", "wave_at_block",
+    "wave_by_recurrence", "wave_components",
 ]

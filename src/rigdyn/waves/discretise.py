@@ -11,7 +11,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import optimize
 
 from rigdyn.errors import ConfigError
 from rigdyn.waves.spectra import PiersonMoskowitz, Spectrum
@@ -80,7 +79,7 @@ def equal_energy(
     cutoff : float
         w_r [rad/s], the upper edge of the last band.
     method : {'auto', 'closed_form', 'numeric'}, optional
-        Eq. 6.12 (Pierson-Moskowitz only; 'auto' picks it when it applies) or root finding on the
+        Eq. 6.12 (Pierson-Moskowitz only; 'auto' picks it when it applies) or inversion of the
         spectrum's cumulative energy (any spectrum).
 
     Returns
@@ -92,6 +91,12 @@ def equal_energy(
     -----
     For Pierson-Moskowitz F(w) is proportional to exp(-B/w^4), so F(w_k) = (k/r) F(w_r) solves to
     w_k = (B / (ln(r/k) + B / w_r^4))^(1/4) (Eq. 6.12; Najdecka et al., used in thesis Sec. 6.7).
+
+    The numeric inversion tabulates F once on the edges of the spectrum's cumulative-energy panels
+    (:meth:`Spectrum.panel_edges`, about 300 up to 5 w_p), starts each w_k by linear interpolation
+    inside its panel and refines all of them together by Newton steps on F(w) - (k/r) F(w_r) with
+    F' = S, kept inside the panel's bracket (bisection where a step would leave it), until the
+    steps are below 4 machine epsilons of w_k: 100 bands of a JONSWAP spectrum take a few ms.
     """
     _check(components, cutoff)
     closed = isinstance(spectrum, PiersonMoskowitz)
@@ -104,21 +109,35 @@ def equal_energy(
         b = spectrum.shape_b
         upper = (b / (np.log(components / k) + b / cutoff**4)) ** 0.25
     else:
-        total = float(spectrum.cumulative(cutoff))
-        upper = np.array([_invert_cumulative(spectrum, share * total, cutoff)
-                          for share in k[:-1] / components] + [cutoff])
+        upper = np.append(_invert_cumulative(spectrum, k[:-1] / components, cutoff), cutoff)
     upper[-1] = cutoff  # ln(r/r) = 0 returns w_r up to rounding; pin it exactly
     return Discretisation(np.concatenate([[0.0], upper]), "equal_energy")
 
 
-def _invert_cumulative(spectrum: Spectrum, energy: float, cutoff: float) -> float:
-    """The frequency below ``cutoff`` [rad/s] with ``energy`` [m^2] below it."""
-    def gap(w: float) -> float:
-        return float(spectrum.cumulative(w)) - energy
-    low = cutoff * 1e-3
-    while gap(low) > 0:  # F rises from 0: move the bracket down until it holds less energy
-        low *= 1e-1
-    return optimize.brentq(gap, low, cutoff, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+def _invert_cumulative(
+    spectrum: Spectrum, shares: NDArray[np.float64], cutoff: float
+) -> NDArray[np.float64]:
+    """Frequencies [rad/s] below ``cutoff`` with ``shares`` (in (0, 1)) of F(cutoff) below them."""
+    grid = spectrum.panel_edges(cutoff)
+    table = spectrum.cumulative(grid)
+    target = shares * table[-1]
+    # Bracket [grid[i], grid[i + 1]] with F(grid[i]) <= target < F(grid[i + 1]).
+    i = np.clip(np.searchsorted(table, target, side="right") - 1, 0, grid.size - 2)
+    low, high = grid[i], grid[i + 1]
+    w = low + (target - table[i]) / (table[i + 1] - table[i]) * (high - low)
+    for _ in range(100):
+        gap = spectrum.cumulative(w) - target
+        low, high = np.where(gap <= 0, w, low), np.where(gap > 0, w, high)
+        density = spectrum.density(w)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where(density > 0, w - gap / density, np.nan)
+        # Newton inside the bracket, bisection where it would leave it (or S vanishes).
+        new = np.where((step >= low) & (step <= high), step, 0.5 * (low + high))
+        converged = np.abs(new - w) <= 4 * np.finfo(float).eps * w
+        w = new
+        if np.all(converged):
+            return w
+    raise RuntimeError("equal_energy: the inversion of the cumulative energy did not converge")
 
 
 def uniform(components: int, cutoff: float, *, lowest: float = 0.0) -> Discretisation:
