@@ -8,6 +8,7 @@ scenarios still run, and the exit status is 1 at the end.
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 import time
@@ -24,6 +25,8 @@ from rigdyn.config import MISSING, Config, config_error, load_toml
 from rigdyn.errors import ConfigError
 from rigdyn.execute import Execution, ExecutorChoice, check_out_folder, run_scenario
 from rigdyn.report import build_summary, scenario_entry, write_html, write_summary
+from rigdyn.report.summary import verdict_counts
+from rigdyn.report.verdicts import differences, expected_verdicts, verdicts
 from rigdyn.scenarios import registry
 from rigdyn.scenarios.base import Quantity, Scenario, check_dataset
 
@@ -31,6 +34,7 @@ __all__ = ["cli", "main"]
 
 EXIT_FAILED = 1  # some scenario failed
 EXIT_USAGE = 2  # a bad argument or configuration value (as click's own usage errors)
+EXIT_VERDICTS = 3  # --strict: a verdict differs from the expected ones shipped with the package
 EXIT_INTERRUPTED = 130  # the shell's convention for Ctrl-C
 
 # click >= 8.2 raises this for a bare `rigdyn`; older versions print the help themselves.
@@ -170,16 +174,20 @@ def list_() -> None:
 @cli.command()
 @click.argument("ids", nargs=-1, metavar="[ID]...")
 @click.option("--quick", is_flag=True, help="Reduced sizes that run in minutes (for CI).")
+@click.option("--strict", is_flag=True,
+              help="Exit with status 3 when a quantity's verdict differs from the expected one.")
 @_out_option
 @_workers_option
 @_execute_options
 def reproduce(
-    ids: tuple[str, ...], quick: bool, out: str, workers: int,
+    ids: tuple[str, ...], quick: bool, strict: bool, out: str, workers: int,
     scheduler: str | None, cluster: str | None, chunk_size: int | None,
 ) -> int:
     """Run the thesis scenarios ID..., or all of them.
 
-    Writes <out>/<id>.nc and <out>/<id>.png for each, and summary.json and report.html.
+    Writes <out>/<id>.nc and <out>/<id>.png for each, and summary.json and report.html. With
+    --strict, every verdict is compared with the expectations shipped with rigdyn
+    (rigdyn/data/expected_verdicts.json) and each difference is printed.
     """
     # Every id is checked before anything runs: a typo must not cost the scenarios before it.
     scenarios = [registry.get(id_) for id_ in dict.fromkeys(ids)] if ids else registry.all_scenarios()
@@ -188,7 +196,15 @@ def reproduce(
     folder = _output_folder(out)
     check_out_folder(folder, jobs)  # before anything in the folder is touched
     with choice.open(out=folder, chunk_size=chunk_size, log=_progress_line) as execution:
-        return _run_scenarios(jobs, folder, workers, quick=quick, execution=execution)
+        status = _run_scenarios(jobs, folder, workers, quick=quick, execution=execution)
+    if strict:
+        summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+        changed = differences(expected_verdicts(quick), verdicts(summary))
+        for line in changed:
+            click.echo(f"rigdyn: verdict changed: {line}", err=True)
+        if changed and status == 0:
+            status = EXIT_VERDICTS
+    return status
 
 
 @cli.command()
@@ -245,6 +261,7 @@ def _run_scenarios(
             entries[scenario.id] = _run_one(scenario, configure, out, workers, execution)
             _write_reports(entries, out, quick)
             tqdm.write(_result_line(scenario.id, entries[scenario.id], out), file=sys.stdout)
+    tqdm.write(f"all {len(entries)} scenarios: {_counts_line(verdict_counts(entries))}", file=sys.stdout)
     failed = any(entry["status"] != "ok" for entry in entries.values())
     return EXIT_FAILED if failed else 0
 
@@ -264,13 +281,14 @@ def _run_one(
     try:
         ds = run_scenario(scenario, configure(), workers=workers, execution=execution)
         check_dataset(ds)
+        # Written before it is analysed, so that a failing metric or plot never costs the computed data.
+        ds = ds.assign_attrs(scenario=scenario.id, title=scenario.title)
+        ds.to_netcdf(files[".nc"], engine="h5netcdf")
         quantities = scenario.metrics(ds)
         wrong = [name for name, q in quantities.items() if not isinstance(q, Quantity)]
         if wrong:
             raise TypeError(f"metrics must be Quantity objects; not so for {', '.join(wrong)}")
         figure = scenario.plot(ds)
-        ds = ds.assign_attrs(scenario=scenario.id, title=scenario.title)
-        ds.to_netcdf(files[".nc"], engine="h5netcdf")
         figure.savefig(files[".png"], dpi=120)
     except Exception as error:
         files[".traceback.txt"].write_text(traceback.format_exc(), encoding="utf-8")
@@ -292,9 +310,19 @@ def _result_line(id_: str, entry: dict[str, Any], out: Path) -> str:
     if entry["status"] != "ok":
         where = out / f"{id_}.traceback.txt"
         return f"{id_}: failed after {entry['seconds']:.1f} s: {entry['error']} (traceback in {where})"
-    verdicts = [q["ok"] for q in entry["quantities"].values()]
-    held = sum(v is True for v in verdicts)
-    return f"{id_}: {held} of {len(verdicts)} quantities hold ({entry['seconds']:.1f} s)"
+    return f"{id_}: {_counts_line(verdict_counts({id_: entry}))} ({entry['seconds']:.1f} s)"
+
+
+def _counts_line(counts: dict[str, dict[str, int]]) -> str:
+    """``predicted 3 of 4 hold, claim 5 of 5 hold, reported 2 not judged``: the bases present, in order."""
+    parts = []
+    for basis, tally in counts.items():
+        judged = tally["held"] + tally["not held"]
+        if judged:
+            parts.append(f"{basis} {tally['held']} of {judged} hold")
+        if tally["not judged"]:
+            parts.append(f"{basis} {tally['not judged']} not judged")
+    return ", ".join(parts) or "no quantities"
 
 
 def main() -> None:

@@ -14,20 +14,35 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from rigdyn.report.summary import verdict_counts
+
 __all__ = ["render_html", "write_html"]
 
 _CSS = """
-body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 70em; color: #222; }
+body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 70em; padding: 0 1em; color: #222; }
+.scroll { overflow-x: auto; }
 table { border-collapse: collapse; margin: 0.5em 0 1.5em; }
-th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: left; }
-td.num { text-align: right; font-variant-numeric: tabular-nums; }
+th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: left; vertical-align: top; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
+td.text { min-width: 16em; }
 tr.ok td.verdict { background: #d8f0d8; }
 tr.bad td.verdict { background: #f6d0d0; font-weight: bold; }
 tr.failed td { background: #f6d0d0; }
-td.verdict.none { color: #777; }
+td.verdict.none { color: #555; background: #eee; }
+.reason { color: #555; font-size: 0.85em; }
 .error { color: #a00; font-family: monospace; }
 img { max-width: 100%; border: 1px solid #eee; }
 """
+
+# What each basis means, shown beside the counts so that a reader needs nothing else.
+_BASIS_MEANING = {
+    "predicted": "an independent model output compared with a thesis number",
+    "calibrated": "a model input was chosen to hit this number: its provenance, not evidence",
+    "derived": "arithmetic on the thesis' own tables",
+    "not comparable": "the model against an experiment it does not represent: not judged",
+    "claim": "a thesis statement checked by a predicate that can fail on the data",
+    "reported": "a number with no check",
+}
 
 
 def render_html(summary: Mapping[str, Any], figures: Mapping[str, bytes]) -> str:
@@ -43,16 +58,20 @@ def render_html(summary: Mapping[str, Any], figures: Mapping[str, bytes]) -> str
     Returns
     -------
     str
-        The HTML document.
+        The HTML document: the counts per basis, what does not hold with its explanation, an index
+        of the scenarios, then each scenario's figure and table.
     """
     scenarios = summary["scenarios"]
-    mode = "quick (reduced sizes)" if summary["quick"] else "full thesis sizes"
+    mode = "quick (reduced sizes)" if summary["quick"] else "thesis sizes"
     parts = [
         "<!DOCTYPE html>",
-        '<html lang="en"><head><meta charset="utf-8"><title>rigdyn report</title>',
+        '<html lang="en"><head><meta charset="utf-8">'
+        '<meta name="viewport" content="width=device-width, initial-scale=1"><title>rigdyn report</title>',
         f"<style>{_CSS}</style></head><body>",
         "<h1>rigdyn: thesis figures reproduced</h1>",
         f"<p>rigdyn {_e(summary['rigdyn_version'])}, {mode}.</p>",
+        _counts(verdict_counts(scenarios)),
+        _caveats(scenarios),
         _overview(scenarios),
     ]
     for id_, entry in scenarios.items():
@@ -89,20 +108,51 @@ def write_html(summary: Mapping[str, Any], out: str | Path) -> Path:
     return path
 
 
-def _overview(scenarios: Mapping[str, Any]) -> str:
-    header = "".join(f"<th>{h}</th>" for h in ("scenario", "title", "status", "seconds", "holds"))
-    rows = [f"<table><tr>{header}</tr>"]
+def _counts(counts: Mapping[str, Mapping[str, int]]) -> str:
+    rows = ['<div class="scroll"><table id="counts"><tr><th>basis</th><th>held</th><th>not held</th>'
+            "<th>not judged</th><th>what it is</th></tr>"]
+    for basis, tally in counts.items():
+        cells = "".join(f'<td class="num">{tally[k]}</td>' for k in ("held", "not held", "not judged"))
+        rows.append(f'<tr data-basis="{_e(basis)}"><td>{_e(basis)}</td>{cells}'
+                    f"<td>{_e(_BASIS_MEANING[basis])}</td></tr>")
+    rows.append("</table></div>")
+    return "\n".join(rows)
+
+
+def _caveats(scenarios: Mapping[str, Any]) -> str:
+    """Every quantity that does not hold, and every failed scenario, with its explanation."""
+    rows = []
     for id_, entry in scenarios.items():
-        verdicts = [q["ok"] for q in entry["quantities"].values()]
-        held = f"{sum(v is True for v in verdicts)} of {len(verdicts)}"
+        if entry["status"] != "ok":
+            rows.append(f'<tr class="failed"><td><a href="#{_e(id_)}">{_e(id_)}</a></td><td>(scenario)</td>'
+                        f'<td>failed</td><td class="text">{_e(entry.get("error", ""))}</td></tr>')
+        for name, q in entry["quantities"].items():
+            if q["ok"] is False:
+                rows.append(f'<tr class="bad"><td><a href="#{_e(id_)}">{_e(id_)}</a></td><td>{_e(name)}</td>'
+                            f'<td>{_e(q["basis"])}</td><td class="text">{_e(q["explanation"])}</td></tr>')
+    if not rows:
+        return "<p>Every judged quantity holds.</p>"
+    return "\n".join([
+        "<h2>What does not hold, and why</h2>",
+        '<div class="scroll"><table id="caveats"><tr><th>scenario</th><th>quantity</th><th>basis</th>'
+        "<th>explanation</th></tr>", *rows, "</table></div>"])
+
+
+def _overview(scenarios: Mapping[str, Any]) -> str:
+    header = "".join(f"<th>{h}</th>" for h in ("scenario", "title", "status", "seconds", "held / judged"))
+    rows = [f'<h2>Scenarios</h2><div class="scroll"><table id="index"><tr>{header}</tr>']
+    for id_, entry in scenarios.items():
+        verdicts = [q["ok"] for q in entry["quantities"].values() if q["ok"] is not None]
+        held = f"{sum(verdicts)} of {len(verdicts)}"
         flagged = entry["status"] != "ok" or False in verdicts
+        css = "failed" if entry["status"] != "ok" else ("bad" if flagged else "ok")
         rows.append(
-            f'<tr class="{"failed" if entry["status"] != "ok" else ""}">'
+            f'<tr class="{css}">'
             f'<td><a href="#{_e(id_)}">{_e(id_)}</a></td><td>{_e(entry["title"])}</td>'
             f'<td>{_e(entry["status"])}</td><td class="num">{entry["seconds"]:.1f}</td>'
-            f'<td class="num">{held}{" &#10007;" if flagged else ""}</td></tr>'
+            f'<td class="num verdict">{held}{" &#10007;" if flagged else ""}</td></tr>'
         )
-    rows.append("</table>")
+    rows.append("</table></div>")
     return "\n".join(rows)
 
 
@@ -120,19 +170,25 @@ def _section(id_: str, entry: Mapping[str, Any], png: bytes | None) -> str:
 
 def _table(quantities: Mapping[str, Mapping[str, Any]]) -> str:
     rows = [
-        "<table><tr><th>quantity</th><th>thesis</th><th>reproduced</th><th>unit</th>"
-        "<th>tolerance</th><th>ok</th></tr>"
+        '<div class="scroll"><table class="quantities"><tr><th>quantity</th><th>basis</th><th>thesis</th>'
+        "<th>reproduced</th><th>unit</th><th>tolerance</th><th>verdict</th><th>statement and explanation</th></tr>"
     ]
     for name, q in quantities.items():
-        thesis = _e(q["claim"]) if q["thesis"] is None and "claim" in q else _number(q["thesis"])
-        css, verdict = {True: ("ok", "ok"), False: ("bad", "not ok")}.get(q["ok"], ("", "n/a"))
+        css, verdict = {True: ("ok", "holds"), False: ("bad", "does not hold")}.get(q["ok"], ("", "not judged"))
+        words = [f"<b>claim:</b> {_e(q['claim'])}"] if q.get("claim") else []
+        if q.get("explanation"):
+            words.append(f'<span class="explanation">{_e(q["explanation"])}</span>')
+        if q.get("tolerance_reason"):
+            words.append(f'<span class="reason">tolerance: {_e(q["tolerance_reason"])}</span>')
         rows.append(
-            f'<tr class="{css}"><td>{_e(name)}</td><td>{thesis}</td>'
+            f'<tr class="{css}" data-basis="{_e(q["basis"])}"><td>{_e(name)}</td><td>{_e(q["basis"])}</td>'
+            f'<td class="num">{_number(q["thesis"])}</td>'
             f'<td class="num">{_number(q["reproduced"])}</td><td>{_e(q["unit"])}</td>'
             f'<td class="num">{_number(q["tolerance"])}</td>'
-            f'<td class="verdict{"" if css else " none"}">{verdict}</td></tr>'
+            f'<td class="verdict{"" if css else " none"}">{verdict}</td>'
+            f'<td class="text">{"<br>".join(words)}</td></tr>'
         )
-    rows.append("</table>")
+    rows.append("</table></div>")
     return "\n".join(rows)
 
 

@@ -3,12 +3,16 @@
 Layout::
 
     {"rigdyn_version": "0.1.0", "quick": false,
+     "counts": {"predicted": {"held": 40, "not held": 3, "not judged": 0}, ...},
      "scenarios": {"fig4.3": {"title": "...", "seconds": 1.2, "status": "ok",
         "quantities": {"bit_speed_peak_frequency_hz":
-            {"thesis": 0.545, "reproduced": 0.546, "unit": "Hz", "tolerance": 0.02, "ok": true}}}}}
+            {"basis": "calibrated", "thesis": 0.545, "reproduced": 0.546, "unit": "Hz",
+             "tolerance": 0.005, "tolerance_reason": "printed to 3 decimals", "ok": true,
+             "explanation": "J was chosen to hit it"}}}}}
 
-A claim has ``"thesis": null`` and a ``"claim"`` string; a failed scenario has ``"status": "failed"``,
-an ``"error"`` line and empty ``"quantities"``. Non-finite numbers are written as ``null`` (strict JSON).
+``basis`` says what kind of evidence a quantity is (:class:`~rigdyn.scenarios.base.Quantity`). A claim
+has a ``"claim"`` string; a failed scenario has ``"status": "failed"``, an ``"error"`` line and empty
+``"quantities"``. Non-finite numbers are written as ``null`` (strict JSON).
 """
 
 from __future__ import annotations
@@ -21,9 +25,11 @@ from pathlib import Path
 from typing import Any
 
 import rigdyn
-from rigdyn.scenarios.base import Quantity
+from rigdyn.scenarios.base import BASES, Quantity
 
-__all__ = ["build_summary", "quantity_entry", "scenario_entry", "write_summary"]
+UNEXPLAINED = "unexplained"  # the explanation of a quantity that does not hold and says nothing
+
+__all__ = ["UNEXPLAINED", "build_summary", "quantity_entry", "scenario_entry", "verdict_counts", "write_summary"]
 
 
 def quantity_entry(quantity: Quantity) -> dict[str, Any]:
@@ -37,18 +43,47 @@ def quantity_entry(quantity: Quantity) -> dict[str, Any]:
     Returns
     -------
     dict[str, Any]
-        ``thesis``, ``reproduced``, ``unit``, ``tolerance``, ``ok`` and, for a claim, ``claim``.
+        ``basis``, ``thesis``, ``reproduced``, ``unit``, ``tolerance``, ``tolerance_reason``, ``ok``,
+        ``explanation`` (``"unexplained"`` for a quantity that does not hold and gives no reason) and,
+        where there is one, ``claim``.
     """
+    explanation = quantity.explanation
+    if quantity.ok is False and not explanation:
+        explanation = UNEXPLAINED
     entry = {
+        "basis": quantity.basis,
         "thesis": _finite(quantity.thesis),
         "reproduced": _finite(quantity.reproduced),
         "unit": quantity.unit,
         "tolerance": _finite(quantity.tolerance),
+        "tolerance_reason": quantity.tolerance_reason,
         "ok": quantity.ok,
+        "explanation": explanation,
     }
     if quantity.claim is not None:
         entry["claim"] = quantity.claim
     return entry
+
+
+def verdict_counts(scenarios: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str, int]]:
+    """Count the quantities of every basis by outcome.
+
+    Parameters
+    ----------
+    scenarios : Mapping[str, Mapping[str, Any]]
+        summary.json's ``scenarios``.
+
+    Returns
+    -------
+    dict[str, dict[str, int]]
+        Basis to ``{"held": n, "not held": n, "not judged": n}``, every basis in the order of
+        :data:`~rigdyn.scenarios.base.BASES`.
+    """
+    counts = {basis: {"held": 0, "not held": 0, "not judged": 0} for basis in BASES}
+    for entry in scenarios.values():
+        for q in entry["quantities"].values():
+            counts[q["basis"]][{True: "held", False: "not held", None: "not judged"}[q["ok"]]] += 1
+    return counts
 
 
 def scenario_entry(
@@ -99,9 +134,14 @@ def build_summary(scenarios: Mapping[str, Mapping[str, Any]], *, quick: bool) ->
     Returns
     -------
     dict[str, Any]
-        The summary.json document.
+        The summary.json document: version, mode, :func:`verdict_counts` and the scenarios.
     """
-    return {"rigdyn_version": rigdyn.__version__, "quick": bool(quick), "scenarios": dict(scenarios)}
+    return {
+        "rigdyn_version": rigdyn.__version__,
+        "quick": bool(quick),
+        "counts": verdict_counts(scenarios),
+        "scenarios": dict(scenarios),
+    }
 
 
 def write_summary(summary: Mapping[str, Any], path: str | Path) -> Path:

@@ -16,6 +16,7 @@ the uncontrolled pendulum never rotates from rest.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Literal
 
 import numpy as np
@@ -97,8 +98,8 @@ def success_name(controller: str, frequency: float, p: float) -> str:
     return f"success_{controller}_f{frequency:.1f}_p{p:g}"
 
 
-def _claim(controller: str, frequency: float, p: float) -> tuple[str, callable]:
-    """The thesis / acceptance statement for one cell, and how the rate decides it."""
+def _claim(controller: str, frequency: float, p: float) -> tuple[str, Callable[[float], bool] | None]:
+    """The thesis / acceptance statement for one cell, and how the rate decides it (None: not judged)."""
     if controller == "none":
         return "the uncontrolled pendulum never starts rotating from rest", lambda r: r == 0
     if controller in ("tdf", "velocity_comparison", "velocity_comparison_halves"):
@@ -112,7 +113,7 @@ def _claim(controller: str, frequency: float, p: float) -> tuple[str, callable]:
         return "bang-bang works at 2 Hz (Fig 6.4): success in most trials (>= 50 %)", lambda r: r >= 0.5
     if controller == "bang_bang" and np.isclose(frequency, 1.6):
         return "bang-bang fails at 1.6 Hz (Fig 6.4): success in fewer than half the trials", lambda r: r < 0.5
-    return "no thesis statement for this cell: reported, not judged", lambda r: True
+    return "no thesis statement for this cell: reported, not judged", None
 
 
 def initiation_metrics(ds: xr.Dataset) -> dict[str, Quantity]:
@@ -124,8 +125,9 @@ def initiation_metrics(ds: xr.Dataset) -> dict[str, Quantity]:
             for p in ds["p"].values:
                 r = float(rate.sel(controller=c, frequency=f, p=p))
                 claim, decide = _claim(str(c), float(f), float(p))
-                out[success_name(str(c), float(f), float(p))] = Quantity(
-                    None, r, "1", None, claim=claim, ok=bool(np.isfinite(r) and decide(r)))
+                out[success_name(str(c), float(f), float(p))] = (
+                    Quantity(None, r, "1", None, basis="reported", explanation=claim) if decide is None
+                    else Quantity(None, r, "1", None, claim=claim, ok=bool(np.isfinite(r) and decide(r))))
     freqs, ps = ds["frequency"].values, ds["p"].values
     if "bang_bang" in ds["controller"].values and np.isclose(ps, 0.2).any() \
             and np.isclose(freqs, 2.0).any() and np.isclose(freqs, 1.6).any():

@@ -13,8 +13,9 @@ import datetime
 import functools
 import numbers
 import subprocess
+import typing
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Literal, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -25,7 +26,7 @@ if TYPE_CHECKING:
     import matplotlib.figure
     import xarray
 
-__all__ = ["Quantity", "Scenario", "check_dataset", "provenance"]
+__all__ = ["BASES", "Basis", "Quantity", "Scenario", "check_dataset", "provenance"]
 
 
 @runtime_checkable
@@ -63,9 +64,15 @@ class Scenario(Protocol):
         ...
 
 
+Basis = Literal["predicted", "calibrated", "derived", "not comparable", "claim", "reported"]
+BASES: tuple[str, ...] = typing.get_args(Basis)
+_COMPARED = ("predicted", "calibrated", "derived")  # a thesis number, a tolerance, ok computed
+_UNJUDGED = ("not comparable", "reported")  # no verdict: ok is None
+
+
 @dataclasses.dataclass(frozen=True)
 class Quantity:
-    """A reproduced number next to the thesis value, or a checked claim.
+    """A reproduced number next to the thesis value, or a checked claim, with what kind of evidence it is.
 
     Parameters
     ----------
@@ -78,10 +85,34 @@ class Quantity:
     tolerance : float or None
         Largest accepted ``abs(reproduced - thesis)``, in ``unit``.
     claim : str or None, optional
-        The thesis statement, required when ``thesis`` is ``None``.
+        The statement checked (required for ``basis="claim"``); for other bases the thesis' words
+        the number stands for, if any.
     ok : bool or None, optional
-        Whether it holds. Computed as ``abs(reproduced - thesis) <= tolerance`` when both are given
-        (passing a different value is an error); for a claim the scenario decides and passes it.
+        Whether it holds. Computed as ``abs(reproduced - thesis) <= tolerance`` for the compared bases
+        (passing a different value is an error); for a claim, the outcome of a predicate on the data
+        that can fail; ``None`` (required) for ``"not comparable"`` and ``"reported"``.
+    basis : str
+        What the comparison is evidence of:
+
+        - ``"predicted"``: an independent model output compared with a thesis number;
+        - ``"calibrated"``: a model input was chosen to hit this number; the match is that input's
+          provenance, not evidence (``explanation`` names the input). Without a thesis value: the
+          inferred input itself, not judged;
+        - ``"derived"``: arithmetic on the thesis' own tables;
+        - ``"not comparable"``: model against an experiment the model does not represent;
+        - ``"claim"``: a statement checked by a predicate that can fail on the data;
+        - ``"reported"``: a number with no check.
+
+        Required, except that a statement with a verdict and no thesis number (``thesis=None``,
+        ``claim`` and ``ok`` given) is a ``"claim"``.
+    tolerance_reason : str or None
+        Why ``tolerance`` is what it is: the thesis' printed precision or the discretisation, never
+        the result. Required with a tolerance.
+    explanation : str or None
+        Why the entry is not a plain held prediction: the calibrated input, why it is not comparable or
+        not judged, or why it does not hold (a known thesis inconsistency, a reading, a model limit).
+        Required for ``"calibrated"``, ``"not comparable"`` and ``"reported"``; a quantity that does not
+        hold and has none is reported as ``"unexplained"``.
     """
 
     thesis: float | None
@@ -90,10 +121,17 @@ class Quantity:
     tolerance: float | None
     claim: str | None = None
     ok: bool | None = None
+    basis: Basis = dataclasses.field(default=None, kw_only=True)  # type: ignore[assignment]
+    tolerance_reason: str | None = dataclasses.field(default=None, kw_only=True)
+    explanation: str | None = dataclasses.field(default=None, kw_only=True)
 
     def __post_init__(self) -> None:
         # Frozen: normalise numpy scalars to Python types so that JSON and comparisons are plain.
         set_ = functools.partial(object.__setattr__, self)
+        if self.basis is None and self.thesis is None and self.claim and self.ok is not None:
+            set_("basis", "claim")  # a statement with a verdict and no thesis number is a claim
+        if self.basis not in BASES:
+            raise ValueError(f"basis: got {self.basis!r}; allowed: one of {', '.join(BASES)}")
         set_("reproduced", float(self.reproduced))
         if self.thesis is not None:
             set_("thesis", float(self.thesis))
@@ -101,17 +139,32 @@ class Quantity:
             set_("tolerance", float(self.tolerance))
             if not self.tolerance >= 0:
                 raise ValueError(f"tolerance: got {self.tolerance!r}; allowed: a number >= 0")
-        if self.thesis is None and not self.claim:
-            raise ValueError("claim: got nothing; allowed: a statement (required when thesis is None)")
-        if self.thesis is not None and self.tolerance is not None:
+            if not self.tolerance_reason:
+                raise ValueError("tolerance_reason: got nothing; allowed: why the tolerance is what it is")
+        if self.basis == "calibrated" and self.thesis is None:
+            if self.ok is not None or self.tolerance is not None:  # the inferred input itself
+                raise ValueError(f"ok: got {self.ok!r}; allowed: None for a calibrated input without a thesis value")
+        elif self.basis in _COMPARED:
+            if self.thesis is None or self.tolerance is None:
+                raise ValueError(f"thesis, tolerance: got {self.thesis!r}, {self.tolerance!r}; "
+                                 f"allowed: numbers (required for basis {self.basis!r})")
             computed = abs(self.reproduced - self.thesis) <= self.tolerance  # NaN compares False
             if self.ok is not None and bool(self.ok) != computed:
                 raise ValueError(f"ok: got {self.ok!r}; allowed: {computed} (from thesis and tolerance)")
             set_("ok", bool(computed))
-        elif self.ok is not None:
+        elif self.basis == "claim":
+            if not self.claim:
+                raise ValueError("claim: got nothing; allowed: the statement checked (required for a claim)")
+            if self.ok is None:
+                raise ValueError("ok: got nothing; allowed: true or false (required for a claim)")
+            if self.tolerance is not None:
+                raise ValueError(f"tolerance: got {self.tolerance!r}; allowed: None for a claim "
+                                 "(state its threshold in the claim)")
             set_("ok", bool(self.ok))
-        elif self.thesis is None:
-            raise ValueError("ok: got nothing; allowed: true or false (required for a claim)")
+        elif self.ok is not None:
+            raise ValueError(f"ok: got {self.ok!r}; allowed: None (basis {self.basis!r} has no verdict)")
+        if self.basis in ("calibrated", *_UNJUDGED) and not self.explanation:
+            raise ValueError(f"explanation: got nothing; allowed: a reason (required for basis {self.basis!r})")
 
 
 def provenance(config: Config, seed: int | None = None) -> dict[str, str | int]:

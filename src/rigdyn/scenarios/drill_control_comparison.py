@@ -170,8 +170,9 @@ class ControllerComparison:
                 out[f"{key}_mean_speed_error_rad_s"] = Quantity(
                     None, error, "rad/s", None, ok=bool(error < 0.05 * config.sliding_mode.target_speed_rad_s),
                     claim=f"{name} ({words}): mean bit speed within 5 % of w_d over the last 20 s")
-                out[f"{key}_peak_torque_nm"] = Quantity(None, peak, "N m", None, ok=bool(np.isfinite(peak)),
-                                                        claim=f"{name} ({words}): largest torque after switch-on")
+                out[f"{key}_peak_torque_nm"] = Quantity(None, peak, "N m", None, basis="reported",
+                                                        explanation=f"{name} ({words}): largest torque after "
+                                                                    "switch-on; no thesis value")
         return out
 
     def plot(self, ds: xr.Dataset) -> Figure:

@@ -15,6 +15,8 @@ record: the two-point method of Eqs 4.13-4.14 and the full first-order fit.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pydantic
 import xarray as xr
@@ -31,6 +33,10 @@ from rigdyn.scenarios.registry import register
 THESIS_PAIR_TORQUE_NM = (45.29, 47.52, 45.30, 38.33)  # section 4.2.1, Eq. 4.10 on pairs (1,2) ... (7,8)
 THESIS_MEAN_JT = 13.93  # [kg m^2], section 4.2.2
 THESIS_MEAN_CT = 11.38  # [N m s/rad], section 4.2.2
+ENVELOPE_REASON = ("the far-side half-width of the rounding envelope: every printed input moved by half a unit of "
+                   "its last digit")
+PRINTED_REASON = ENVELOPE_REASON + ", plus half a unit of the printed result"
+MEAN_REASON = "half a unit of the printed mean plus the mean of the inputs' half-steps"
 
 
 def _var(dims, values, units: str, long_name: str) -> tuple:
@@ -41,6 +47,17 @@ def _var(dims, values, units: str, long_name: str) -> tuple:
 def _tolerance(nominal: float, envelope: tuple[float, float], printed: str | None = None) -> float:
     spread = max(envelope[1] - nominal, nominal - envelope[0])
     return spread + (half_step(printed) if printed is not None else 0.0)
+
+
+def _error_explanation(thesis: float, error: float, damping: float, inertia: float, linear_part: float) -> str:
+    """Why an Eq. 4.15 error of Table 4.2 differs from the printed one, from the row's own numbers."""
+    decimals = 2
+    if math.floor(error * 10**decimals) / 10**decimals == thesis:
+        return (f"a thesis rounding: Eq. 4.15 on the printed c_t and J_t gives {error:.4f} %, which the thesis "
+                f"truncates to {thesis} instead of rounding")
+    implied = 100 * damping * linear_part / (3 * thesis)
+    return (f"a thesis inconsistency within the row: the printed {thesis} % implies J_t = {implied:.2f} kg m^2 by "
+            f"Eq. 4.15, not the printed {inertia} kg m^2")
 
 
 class MotorPairsConfig(Config):
@@ -96,7 +113,8 @@ class MotorTorquePairs:
             thesis = float(ds["thesis_motor_torque"][i])
             low, high = float(ds["motor_torque_low"][i]), float(ds["motor_torque_high"][i])
             out[f"motor_torque_pair{i + 1}_nm"] = Quantity(thesis, float(ds["motor_torque"][i]), "N m",
-                                                           float(ds["tolerance"][i]))
+                                                           float(ds["tolerance"][i]), basis="derived",
+                                                           tolerance_reason=ENVELOPE_REASON)
             out[f"motor_torque_pair{i + 1}_envelope_low_nm"] = Quantity(
                 None, low, "N m", None, ok=bool(low <= thesis <= high),
                 claim=f"the thesis' {thesis} N m lies in the rounding envelope [low, high] of the printed table")
@@ -202,17 +220,28 @@ class MotorRunUp:
 
     def metrics(self, ds: xr.Dataset) -> dict[str, Quantity]:
         out = {}
+        linear_part = self._linear_part(ds)
         for i, r in enumerate(ds["row"].values):
             out[f"ct_row{r}_nms_per_rad"] = Quantity(float(ds["thesis_damping"][i]), float(ds["damping"][i]),
-                                                      "N m s/rad", float(ds["damping_tolerance"][i]))
-            out[f"error_row{r}_percent"] = Quantity(float(ds["thesis_error"][i]), float(ds["error"][i]), "%",
-                                                    float(ds["error_tolerance"][i]))
+                                                      "N m s/rad", float(ds["damping_tolerance"][i]), basis="derived",
+                                                      tolerance_reason=PRINTED_REASON)
+            thesis_error, error, tolerance = (float(ds[name][i]) for name in ("thesis_error", "error", "error_tolerance"))
+            why = None if abs(error - thesis_error) <= tolerance else _error_explanation(
+                thesis_error, error, float(ds["thesis_damping"][i]), float(ds["inertia"][i]), linear_part)
+            out[f"error_row{r}_percent"] = Quantity(thesis_error, error, "%", tolerance, basis="derived",
+                                                    tolerance_reason=PRINTED_REASON, explanation=why)
             out[f"motor_torque_row{r}_nm"] = Quantity(float(ds["thesis_motor_torque"][i]), float(ds["motor_torque"][i]),
-                                                      "N m", float(ds["motor_torque_tolerance"][i]))
-        # means of rounded values: half a unit of the printed mean plus the mean of the inputs' half-steps
-        out["mean_jt_kgm2"] = Quantity(THESIS_MEAN_JT, float(ds["inertia"].mean()), "kg m^2", 0.005 + 0.0005)
-        out["mean_ct_nms_per_rad"] = Quantity(THESIS_MEAN_CT, float(ds["damping"].mean()), "N m s/rad",
-                                              0.005 + float(ds["damping_tolerance"].mean()))
+                                                      "N m", float(ds["motor_torque_tolerance"][i]), basis="derived",
+                                                      tolerance_reason=PRINTED_REASON)
+        out["mean_jt_kgm2"] = Quantity(THESIS_MEAN_JT, float(ds["inertia"].mean()), "kg m^2", 0.005 + 0.0005,
+                                       basis="derived", tolerance_reason=MEAN_REASON)
+        mean_ct, tolerance = float(ds["damping"].mean()), 0.005 + float(ds["damping_tolerance"].mean())
+        why = None if abs(mean_ct - THESIS_MEAN_CT) <= tolerance else (
+            f"a thesis inconsistency: the mean of the table's c_t (Eq. 4.13 on each row) is {mean_ct:.3f} and that of "
+            f"its printed c_t {float(ds['thesis_damping'].mean()):.3f}; the printed {THESIS_MEAN_CT} is not the mean of "
+            "the printed rows")
+        out["mean_ct_nms_per_rad"] = Quantity(THESIS_MEAN_CT, mean_ct, "N m s/rad", tolerance, basis="derived",
+                                              tolerance_reason=MEAN_REASON, explanation=why)
         est = ds["synthetic_estimates"].values
         two_point, full = est[0], est[1]
         for name, (value, stderr, truth, unit) in {

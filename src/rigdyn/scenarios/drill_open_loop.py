@@ -22,12 +22,18 @@ from rigdyn.config import Config
 from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import SlidingModeParams
 from rigdyn.drillstring.models import OneDofParams, fixed_points_2dof
+from rigdyn.drillstring.torque import slip_torque
 from rigdyn.drillstring.presets import INFERRED_J_16_DISKS, OPEN_LOOP_TORQUE, table_3_3_law
+from rigdyn.identify.calibration import calibrate
 from rigdyn.scenarios.base import Quantity, provenance
 from rigdyn.scenarios.drill_common import SAVE_STEP_S, PlantConfig, simulate_loop, simulate_one_dof, window_quantities
 from rigdyn.scenarios.registry import register
 
-FREQUENCY_TOLERANCE_HZ = 0.005  # the thesis reads its FFT peaks to three decimals (0.545) or two (0.49)
+FREQUENCY_TOLERANCE_HZ = 0.005
+FREQUENCY_REASON = ("half the 0.01 Hz resolution of the FFT of the 100 s records the figures show; the printed "
+                    "0.49 Hz has the same last digit")
+RAD_S_READING = ("Table 3.3 is read with the bit speed in rad/s, the reading in which the chapter-4 figures "
+                 "reproduce (with rpm they do not)")
 
 Positive = pydantic.PositiveFloat
 
@@ -47,7 +53,17 @@ class OneDofConfig(Config):
     top_amplitude_rad_s: float = pydantic.Field(0.064, ge=0.0)
     top_frequency_rad_s: Positive = 3.415
     top_phase_rad: float = 0.0
+    calibration_inertias_kgm2: tuple[Positive, ...] = pydantic.Field((1.5, 1.56, 1.59, 1.62, 1.65, 1.68, 1.74),
+                                                                      min_length=2)
     rtol: Positive = 1e-10
+
+    @pydantic.model_validator(mode="after")
+    def _window_inside(self):
+        if not self.window_start_s < self.duration_s:
+            raise ValueError(f"window_start_s ({self.window_start_s}) must be before duration_s ({self.duration_s})")
+        if any(b <= a for a, b in zip(self.calibration_inertias_kgm2, self.calibration_inertias_kgm2[1:])):
+            raise ValueError("calibration_inertias_kgm2 must increase")
+        return self
 
     def params(self) -> OneDofParams:
         return OneDofParams(**table_3_3_law(self.wob_row_kn, self.speed_unit).fields(),
@@ -55,6 +71,39 @@ class OneDofConfig(Config):
                             string_stiffness=self.string_stiffness_nm_per_rad, top_speed=self.top_speed_rad_s,
                             top_amplitude=self.top_amplitude_rad_s, top_frequency=self.top_frequency_rad_s,
                             top_phase=self.top_phase_rad)
+
+
+def _with_calibration_sweep(ds: xr.Dataset, inertias, run_at, start: float) -> xr.Dataset:
+    """Add the bit-speed frequency over [start, end] of a run at each BHA inertia J [kg m^2]."""
+    frequencies = []
+    for inertia in inertias:
+        run = run_at(inertia)
+        frequencies.append(measures.bit_speed_frequency(run["time"].values, run["bit_speed"].values, start))
+    ds = ds.assign_coords(calibration_inertia=("calibration_inertia", np.asarray(inertias, dtype=float),
+                                               {"units": "kg m^2", "long_name": "BHA inertia J of the sweep"}))
+    ds["calibration_frequency"] = ("calibration_inertia", np.asarray(frequencies),
+                                   {"units": "Hz", "long_name": "dominant bit-speed frequency at that J"})
+    return ds
+
+
+def _frequency_quantities(ds: xr.Dataset, names: dict[str, str], thesis_hz: float, start: float,
+                          inertia: float) -> dict[str, Quantity]:
+    """The calibrated frequencies and the BHA inertia J that the printed frequency implies."""
+    t = ds["time"].values
+    because = (f"J = {inertia:g} kg m^2 is not printed: it was inferred from this frequency (see "
+               f"bha_inertia_from_frequency_kgm2), so the match is by construction. {RAD_S_READING}.")
+    out = {name: Quantity(thesis_hz, measures.bit_speed_frequency(t, ds[variable].values, start), "Hz",
+                          FREQUENCY_TOLERANCE_HZ, basis="calibrated", tolerance_reason=FREQUENCY_REASON,
+                          explanation=because)
+           for name, variable in names.items()}
+    cal = calibrate(ds["calibration_inertia"].values, ds["calibration_frequency"].values, thesis_hz,
+                    FREQUENCY_TOLERANCE_HZ)
+    out["bha_inertia_from_frequency_kgm2"] = Quantity(
+        None, cal.value, "kg m^2", None, basis="calibrated",
+        explanation=(f"the BHA inertia at which the model's bit-speed frequency is the printed {thesis_hz} Hz, "
+                     f"from a sweep over J; {cal.describe('J', 'kg m^2', 'Hz')} (+- {FREQUENCY_TOLERANCE_HZ} Hz); "
+                     f"the runs use J = {inertia:g} kg m^2"))
+    return out
 
 
 def _stick_slip_quantities(ds: xr.Dataset, start: float, top_speed: float, axes: dict) -> dict[str, Quantity]:
@@ -73,8 +122,9 @@ def _stick_slip_quantities(ds: xr.Dataset, start: float, top_speed: float, axes:
         "stick_fraction": Quantity(None, q["stick_fraction"], "1", None,
                                    ok=bool(q["stick_fraction"] > 0 and abs(stick.count - cycles) <= 1.5),
                                    claim="stick-slip: the bit sticks once per cycle"),
-        "stick_duration_s": Quantity(None, q["stick_duration"], "s", None, ok=bool(q["stick_duration"] > 0),
-                                     claim="mean duration of a stick phase (resolution: the sampling step)"),
+        "stick_duration_s": Quantity(None, q["stick_duration"], "s", None, basis="reported",
+                                     explanation="mean duration of a stick phase (resolution: the sampling step); "
+                                                 "the thesis prints none"),
         "amplitude_spread": Quantity(None, spread, "1", None, ok=bool(spread < 0.01),
                                      claim="stick-slip of almost constant amplitude: per-cycle peaks within 1 %"),
         "top_speed_min_rad_s": Quantity(None, q["top_speed_min"], "rad/s", None,
@@ -124,7 +174,12 @@ class OneDofStickSlip:
         return OneDofConfig(duration_s=100.0, window_start_s=50.0)
 
     def run(self, config: OneDofConfig, *, workers: int) -> xr.Dataset:
-        ds = simulate_one_dof(config.params(), config.duration_s, save_step=config.save_step_s, rtol=config.rtol)
+        def run_at(inertia: float) -> xr.Dataset:
+            params = config.model_copy(update={"bha_inertia_kgm2": inertia}).params()
+            return simulate_one_dof(params, config.duration_s, save_step=config.save_step_s, rtol=config.rtol)
+
+        ds = _with_calibration_sweep(run_at(config.bha_inertia_kgm2), config.calibration_inertias_kgm2, run_at,
+                                     config.window_start_s)
         ds.attrs.update(provenance(config))
         return ds
 
@@ -132,8 +187,8 @@ class OneDofStickSlip:
         config = OneDofConfig.model_validate_json(ds.attrs["config"])
         start = config.window_start_s
         t = ds["time"].values
-        out = {"bit_speed_peak_frequency_hz": Quantity(
-            0.545, measures.bit_speed_frequency(t, ds["bit_speed"].values, start), "Hz", FREQUENCY_TOLERANCE_HZ)}
+        out = _frequency_quantities(ds, {"bit_speed_peak_frequency_hz": "bit_speed"}, 0.545, start,
+                                    config.bha_inertia_kgm2)
         out |= _stick_slip_quantities(ds, start, config.top_speed_rad_s,
                                       {"bit_speed": (0.0, 8.0), "top_speed": (2.9, 3.9), "twist": (-1.0, 2.0)})
         return out
@@ -152,7 +207,17 @@ class TwoDofConfig(Config):
     save_step_s: Positive = SAVE_STEP_S
     motor_torque_nm: Positive = OPEN_LOOP_TORQUE
     plant: PlantConfig = PlantConfig()
+    calibration_inertias_kgm2: tuple[Positive, ...] = pydantic.Field((1.0, 1.05, 1.1, 1.13, 1.16, 1.2, 1.26),
+                                                                      min_length=2)
     rtol: Positive = 1e-10
+
+    @pydantic.model_validator(mode="after")
+    def _window_inside(self):
+        if not self.window_start_s < self.duration_s:
+            raise ValueError(f"window_start_s ({self.window_start_s}) must be before duration_s ({self.duration_s})")
+        if any(b <= a for a, b in zip(self.calibration_inertias_kgm2, self.calibration_inertias_kgm2[1:])):
+            raise ValueError("calibration_inertias_kgm2 must increase")
+        return self
 
 
 @register
@@ -167,7 +232,13 @@ class TwoDofStickSlip:
     def run(self, config: TwoDofConfig, *, workers: int) -> xr.Dataset:
         plant = config.plant.params()
         never_on = SlidingModeParams(open_loop_torque=config.motor_torque_nm)  # no window: the motor gives T_t
-        ds = simulate_loop(plant, never_on, config.duration_s, save_step=config.save_step_s, rtol=config.rtol)
+
+        def run_at(inertia: float) -> xr.Dataset:
+            plant_at = config.plant.model_copy(update={"bha_inertia_kgm2": inertia}).params()
+            return simulate_loop(plant_at, never_on, config.duration_s, save_step=config.save_step_s, rtol=config.rtol)
+
+        ds = _with_calibration_sweep(run_at(config.plant.bha_inertia_kgm2), config.calibration_inertias_kgm2, run_at,
+                                     config.window_start_s)
         points = fixed_points_2dof(plant, config.motor_torque_nm)
         slip = [p for p in points if p.kind == "slip"]
         ds["fixed_point_state"] = (("fixed_point", "state"), [p.state for p in points],
@@ -191,12 +262,9 @@ class TwoDofStickSlip:
         config = TwoDofConfig.model_validate_json(ds.attrs["config"])
         start = config.window_start_s
         t = ds["time"].values
-        out = {
-            "bit_speed_peak_frequency_hz": Quantity(
-                0.49, measures.bit_speed_frequency(t, ds["bit_speed"].values, start), "Hz", FREQUENCY_TOLERANCE_HZ),
-            "top_speed_peak_frequency_hz": Quantity(
-                0.49, measures.bit_speed_frequency(t, ds["top_speed"].values, start), "Hz", FREQUENCY_TOLERANCE_HZ),
-        }
+        out = _frequency_quantities(ds, {"bit_speed_peak_frequency_hz": "bit_speed",
+                                         "top_speed_peak_frequency_hz": "top_speed"}, 0.49, start,
+                                    config.plant.bha_inertia_kgm2)
         out |= _stick_slip_quantities(ds, start, float(np.mean(ds["top_speed"].values[t >= start])),
                                       {"bit_speed": (0.0, 7.0), "top_speed": (-1.0, 7.0), "twist": (-1.0, 2.0)})
         zoom = (t >= config.zoom_s[0]) & (t <= config.zoom_s[1])
@@ -209,9 +277,12 @@ class TwoDofStickSlip:
         if "slip" in kinds:
             i = kinds.index("slip")
             growth = float(np.nanmax(ds["fixed_point_eigenvalue_real"].values[i]))
+            w_sl = float(ds["fixed_point_state"].values[i, 0])
+            plant = config.plant.params()
+            residual = config.motor_torque_nm - plant.motor_damping * w_sl - float(slip_torque(w_sl, plant.law))
             out["steady_drilling_speed_rad_s"] = Quantity(
-                None, float(ds["fixed_point_state"].values[i, 0]), "rad/s", None, ok=True,
-                claim="w_sl solves T_t = c_t w + T_dr(w) (Eq. 4.21 with c_t)")
+                None, w_sl, "rad/s", None, basis="claim", ok=bool(abs(residual) <= 1e-9 * config.motor_torque_nm),
+                claim="w_sl solves T_t = c_t w + T_dr(w) (Eq. 4.21 with c_t) to 1e-9 of T_t")
             out["steady_drilling_growth_rate_per_s"] = Quantity(
                 None, growth, "1/s", None, ok=bool(growth > 0),
                 claim="the steady-drilling point is unstable (velocity weakening), so stick-slip develops")

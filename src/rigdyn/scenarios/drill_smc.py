@@ -121,8 +121,11 @@ def _ideal_quantities(ds: xr.Dataset, figure_axis: float) -> dict[str, Quantity]
                                   claim="the control torque after switch-on stays positive (figure axis from 0)"),
         "torque_max_nm": Quantity(None, high, "N m", None, ok=bool(high <= figure_axis),
                                   claim=f"the control torque after switch-on stays below the figure's axis top "
-                                        f"{figure_axis:g} N m (its transient depends on the stick-slip phase at "
-                                        "switch-on, i.e. on the inferred J)"),
+                                        f"{figure_axis:g} N m",
+                                  explanation=None if high <= figure_axis else (
+                                      "a model limit: the peak is the transient at switch-on, set by the stick-slip "
+                                      "phase at that instant, which depends on the inferred J (not printed) and on "
+                                      "the switch-on time")),
     }
 
 
@@ -148,8 +151,9 @@ def _limit_cycle_quantities(ds: xr.Dataset, torque_axis: tuple[float, float]) ->
             None, cycle.maximum, "rad/s", None, ok=bool(ptp > LIMIT_CYCLE_RAD_S and abs(late - early) <= 0.01 * late),
             claim="no convergence: a limit cycle with peak-to-peak bit speed > 0.1 rad/s, the same within 1 % "
                   "in the two halves of the measuring window"),
-        "limit_cycle_frequency_hz": Quantity(None, cycle.frequency, "Hz", None, ok=bool(cycle.frequency > 0),
-                                             claim="dominant frequency of the bit speed on the limit cycle"),
+        "limit_cycle_frequency_hz": Quantity(None, cycle.frequency, "Hz", None, basis="reported",
+                                             explanation="dominant frequency of the bit speed on the limit cycle; "
+                                                         "the thesis prints none"),
         "applied_torque_min_nm": Quantity(None, t_low, "N m", None, ok=bool(t_low >= torque_axis[0]),
                                           claim=f"applied torque within the thesis axis {torque_axis} N m"),
         "applied_torque_max_nm": Quantity(None, t_high, "N m", None, ok=bool(t_high <= torque_axis[1]),

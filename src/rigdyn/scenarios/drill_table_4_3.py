@@ -93,9 +93,13 @@ class Table43:
             a_c = measures.peak_to_peak(t, wb, t[-1] - config.measure_last_s, t[-1])
             reduction = 100 * measures.reduction_from_amplitudes(a_un, a_c)
             out[f"vibration_reduction_case_{case}_percent"] = Quantity(
-                float(thesis), reduction, "%", None, ok=bool(reduction > 0),
-                claim="NOT COMPARABLE: the thesis value is experimental with a garbled definition; checked only "
-                      "that the setting reduces the peak-to-peak bit speed (1 - A_c/A_un > 0)")
+                float(thesis), reduction, "%", None, basis="not comparable",
+                explanation="the thesis value is measured on the rig, whose string and bit the model does not "
+                            "represent beyond Fig. 4.8's parameters, and its definition is garbled "
+                            "(\"VRF = A_c / A_un %\" beside \"reduction\"); the model's 1 - A_c/A_un stands beside it")
+            out[f"case_{case}_reduces_vibration"] = Quantity(
+                None, reduction, "%", None, ok=bool(reduction > 0),
+                claim="the setting reduces the peak-to-peak bit speed in the model (1 - A_c/A_un > 0)")
         return out
 
     def plot(self, ds: xr.Dataset) -> Figure:

@@ -95,7 +95,8 @@ class DrivenPendulum:
                 None, gap, "rad", None, claim="RK4 at the configured step matches DP5(4) within 1e-6 rad (short horizon: the drive is chaotic)",
                 ok=gap < 1e-6),
             "linear_amplitude_relative_error": Quantity(
-                0.0, abs(amplitude / closed_form - 1.0), "1", 1e-6),
+                None, abs(amplitude / closed_form - 1.0), "1", None, ok=abs(amplitude / closed_form - 1.0) <= 1e-6,
+                claim="at small amplitude the steady response is the linear oscillator's closed form to 1e-6"),
         }
 
     def plot(self, ds: xr.Dataset) -> Figure:

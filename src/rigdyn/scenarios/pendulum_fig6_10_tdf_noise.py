@@ -84,13 +84,12 @@ class TdfNoise:
                                          claim=f"with 10 % noise on the {where} TDF keeps the rotation in at least "
                                                "9 of 10 realisations", ok=kept >= 0.9 * n)
                     out[f"tdf_mean_abs_u_noise_on_{where}"] = Quantity(
-                        None, float(sel["mean_abs_u"].mean()), "1", None,
-                        claim="mean |u| of TDF with noise (reported; below the motor limit)",
-                        ok=float(sel["mean_abs_u"].mean()) < float(ds["motor_limit"].max()))
+                        None, float(sel["mean_abs_u"].mean()), "1", None, basis="reported",
+                        explanation="mean |u| of TDF with noise; the thesis prints none (the motor limit bounds it)")
                 else:
-                    out[name] = Quantity(None, kept / n, "1", None,
-                                         claim=f"uncontrolled with noise on the {where}: reported, not judged",
-                                         ok=True)
+                    out[name] = Quantity(None, kept / n, "1", None, basis="reported",
+                                         explanation=f"uncontrolled with noise on the {where}: the share that keeps "
+                                                     "rotating, beside the controlled one; no thesis statement")
         return out
 
     def plot(self, ds: xr.Dataset) -> Figure:

@@ -53,8 +53,10 @@ class VelocityComparisonInitiation:
             at = dict(frequency=int(np.argmin(np.abs(freqs - 2.0))), p=int(np.argmin(np.abs(ps - 0.2))))
             for where in ("bottom", "top"):
                 v = float(ds[f"orbit_velocity_{where}"].isel(at))
-                out[f"velocity_at_{where}_rad_s"] = Quantity(THESIS_VELOCITY[where], v, "rad/s",
-                                                            0.05 * THESIS_VELOCITY[where])
+                out[f"velocity_at_{where}_rad_s"] = Quantity(
+                    THESIS_VELOCITY[where], v, "rad/s", 0.05 * THESIS_VELOCITY[where], basis="predicted",
+                    claim="measured on the rig (section 6.5.2)",
+                    tolerance_reason="5 % of the measured value: the rig's p and damping are not known better")
                 out[f"velocity_at_{where}_model_rad_s"] = Quantity(
                     None, v, "rad/s", None, claim=f"the model's period-1 rotation passes theta = "
                     f"{'0' if where == 'bottom' else 'pi'} at {SPEC_MODEL_VELOCITY[where]} rad/s (spec)",

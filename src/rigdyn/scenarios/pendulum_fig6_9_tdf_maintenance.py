@@ -211,9 +211,8 @@ class TdfMaintenance:
                     continue
                 tag = f"A{100 * float(amplitude):g}cm_{ramp}"
                 out[f"tdf_mean_abs_u_{tag}"] = Quantity(
-                    None, float(sel["mean_abs_u"].mean()), "1", None,
-                    claim="mean |u| of TDF over the run (reported; it stays below the motor limit)",
-                    ok=float(sel["mean_abs_u"].mean()) < float(ds["motor_limit"]))
+                    None, float(sel["mean_abs_u"].mean()), "1", None, basis="reported",
+                    explanation="mean |u| of TDF over the run; the thesis prints none (the motor limit bounds it)")
                 out[f"tdf_mean_abs_u_final_hold_{tag}"] = Quantity(
                     None, float(sel["mean_abs_u_final_hold"].mean()), "1", None,
                     claim="TDF is zero on the period-1 orbit: back at 2.5 Hz the mean |u| is below 0.01",

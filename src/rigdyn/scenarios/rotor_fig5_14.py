@@ -32,6 +32,7 @@ from rigdyn.scenarios.registry import register
 
 VELOCITY_SCALE_OMEGA = 80.0  # [rad/s]: velocities are compared in units of gamma * 80 rad/s
 THESIS_DIGIT = 0.005  # half a unit of the last digit of Table 5.3 [rad/s]
+WINDOW_REASON = "the sweep step at that speed (a window end is resolved to a step) plus half the printed last digit"
 OBSERVABLES = Observables(contact_observables, (
     Variable("contact_force", "N", "normal contact force <F_s, N>"),
     Variable("support_deflection", "m", "snubber ring support deflection |s|"),
@@ -140,6 +141,15 @@ def main_windows(windows: list[Window], sequence: tuple[str, ...]) -> dict[str, 
     return found
 
 
+def _window_end_why(got: float, printed: float) -> str:
+    """Why a window end of the sweep misses the printed one."""
+    if not math.isfinite(got):
+        return "the sweep did not find this window"
+    return (f"unexplained: {got - printed:+.2f} rad/s from the printed end; the thesis prints neither its sweep's "
+            "transient length nor its classification tolerance, and an end next to a fold or a period-doubling "
+            "moves with both")
+
+
 def local_step(omega: np.ndarray, value: float) -> float:
     """Largest grid spacing [rad/s] next to ``value`` (the resolution of a window end there)."""
     if not math.isfinite(value):
@@ -205,8 +215,10 @@ class Table53:
         for name, (label, end, value) in ends.items():
             w = found[label]
             got = getattr(w, end) if w is not None else math.nan
-            # a window end is resolved to the sweep step; the thesis prints two decimals
-            q[f"{name}_rad_s"] = Quantity(value, got, "rad/s", local_step(omega, value) + THESIS_DIGIT)
+            tolerance = local_step(omega, value) + THESIS_DIGIT
+            q[f"{name}_rad_s"] = Quantity(value, got, "rad/s", tolerance, basis="predicted",
+                                          tolerance_reason=WINDOW_REASON,
+                                          explanation=None if abs(got - value) <= tolerance else _window_end_why(got, value))
         q |= self._gap(ds, omega, found, thesis)
         q |= self._impacts_per_orbit(ds, found)
         q |= self._downward(ds)
@@ -229,7 +241,8 @@ class Table53:
         median = float(np.median(finite)) if finite.size else math.nan
         return {
             "gap_width_rad_s": Quantity(width_thesis, w2.before - w3.last, "rad/s",
-                                        2 * (local_step(omega, w3.last) + THESIS_DIGIT)),
+                                        2 * (local_step(omega, w3.last) + THESIS_DIGIT), basis="predicted",
+                                        tolerance_reason="twice the window-end tolerance (" + WINDOW_REASON + ")"),
             "gap_quasi_periodic_fraction": Quantity(
                 None, qp, "1", None, ok=qp >= 0.5,
                 claim="between the period-3 and period-2 windows the motion is quasi-periodic (thesis 5.6): "

@@ -104,7 +104,10 @@ class RotorLinearCheck:
             "linear_max_relative_error": Quantity(
                 None, err, "1", None, ok=err <= RELATIVE_ERROR_CLAIM,
                 claim="without contact the model follows the closed-form unbalance ellipse within 1e-6 relative"),
-            "grazing_frequency_rad_s": Quantity(THESIS_NO_IMPACT_TO, w_g, "rad/s", step + THESIS_DIGIT),
+            "grazing_frequency_rad_s": Quantity(THESIS_NO_IMPACT_TO, w_g, "rad/s", step + THESIS_DIGIT, basis="predicted",
+                                                claim="the end of Table 5.3's no-impact window (numerical column)",
+                                                tolerance_reason="the thesis' sweep resolves the window end to its step "
+                                                                 "(taken as ours) plus half the printed last digit"),
             "first_impact_minus_grazing_rad_s": Quantity(
                 None, first - w_g, "rad/s", None, ok=bool(0.0 < first - w_g <= step),
                 claim="the closed-form grazing frequency predicts the sweep's first impacting step "

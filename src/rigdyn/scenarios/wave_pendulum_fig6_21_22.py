@@ -165,11 +165,12 @@ class WaveControlExample:
                        f"rotates with it (R > {ROTATING}): {int(wanted.sum())} of {n}, 95 % interval "
                        f"[{hits.low:.3f}, {hits.high:.3f}]")),
             "example_R_uncontrolled": Quantity(
-                None, r[j, 0], "1", None, ok=bool(wanted[j]),
-                claim=f"{caption}(a): the example (member {j}) {motion} without control, R < {ROTATING}"),
+                None, r[j, 0], "1", None, basis="reported",
+                explanation=f"{caption}(a): R of the example drawn (member {j}) without control; the example is "
+                            "the first member that fits the caption, so its fit is not evidence (the fraction is)"),
             "example_R_controlled": Quantity(
-                None, r[j, 1], "1", None, ok=bool(wanted[j]),
-                claim=f"{caption}(b): the same wave and start rotate with control, R > {ROTATING}"),
+                None, r[j, 1], "1", None, basis="reported",
+                explanation=f"{caption}(b): R of the same wave and start with control (member {j})"),
             "pulse_u_95th_percentile": Quantity(
                 None, typical, "1", None, ok=typical <= U_AXIS_TOP,
                 claim=(f"{caption}(b): the pulses fit the 0-{U_AXIS_TOP} u axis (the spec's reading: they reach about "

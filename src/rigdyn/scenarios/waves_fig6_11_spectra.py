@@ -87,7 +87,9 @@ class WaveSpectra:
             name = f"peak_frequency_hs_{hs_label(hs)}_rad_s"
             printed = next((v for h, v in THESIS_PEAKS.items() if np.isclose(h, hs, rtol=1e-12)), None)
             if printed is not None:
-                out[name] = Quantity(printed[0], peak, "rad/s", printed[1])
+                out[name] = Quantity(printed[0], peak, "rad/s", printed[1], basis="derived",
+                                     claim="the maximum of Eq. 6.11 at this Hs",
+                                     tolerance_reason="one unit of the last printed digit: the thesis truncates")
             else:
                 out[name] = Quantity(None, peak, "rad/s", None, claim=f"w_peak = 0.4 sqrt(g/Hs) = "
                                      f"{analytic:.6g} rad/s", ok=abs(peak / analytic - 1) < 1e-6)

@@ -34,6 +34,13 @@ from rigdyn.waves import (
 THESIS_PEAK = 1.1937  # rad/s, Fig. 6.13
 THESIS_SCALED_PEAK = 12.0625  # rad/s, Fig. 6.14
 PRINTED_UNIT = 1e-4  # rad/s: one unit of the last printed digit
+PRINTED_REASON = "one unit of the last printed digit"
+RECORD_READING = (
+    "the record reading (MATLAB's 0:0.01:100 s, 10001 samples: include_endpoint = true) was chosen because its "
+    "periodogram bin is then the printed number; the bin is the printed quantity, so the match is by construction "
+    "of the reading")
+CONTRAST = ("a deliberate contrast: the printed {printed} rad/s is the periodogram bin of a 100 s record (see {other}), "
+            "not the {what}, which is {value:.4f} rad/s")
 FIG_6_14_AXIS = 50.0  # rad/s: the w axis of Fig. 6.14 ends here
 
 
@@ -118,15 +125,25 @@ class SelectedFrequencies:
         highest = float(ds["rig_component_frequency"].values.max())
         samples = ds.attrs["record_samples"]
         return {
-            "analytic_peak_rad_s": Quantity(THESIS_PEAK, ds["analytic_peak"], "rad/s", PRINTED_UNIT),
-            "periodogram_peak_rad_s": Quantity(THESIS_PEAK, full[0], "rad/s", PRINTED_UNIT),
+            "analytic_peak_rad_s": Quantity(
+                THESIS_PEAK, ds["analytic_peak"], "rad/s", PRINTED_UNIT, basis="derived", tolerance_reason=PRINTED_REASON,
+                explanation=CONTRAST.format(printed=THESIS_PEAK, other="periodogram_peak_rad_s",
+                                            what="peak of the spectrum", value=float(ds["analytic_peak"]))),
+            "periodogram_peak_rad_s": Quantity(THESIS_PEAK, full[0], "rad/s", PRINTED_UNIT, basis="calibrated",
+                                               tolerance_reason=PRINTED_REASON, explanation=RECORD_READING),
             "periodogram_peak_spread_rad_s": Quantity(
                 None, spread, "rad/s", None, ok=spread == 0.0,
                 claim=f"the periodogram peak ({samples} samples) is the same bin for all "
                 f"{full.size} realisations, whatever the phases"),
-            "scaled_peak_rad_s": Quantity(THESIS_SCALED_PEAK, ds["rig_dominant_frequency"], "rad/s",
-                                          PRINTED_UNIT),
-            "scaled_periodogram_peak_rad_s": Quantity(THESIS_SCALED_PEAK, rig[0], "rad/s", PRINTED_UNIT),
+            "scaled_peak_rad_s": Quantity(
+                THESIS_SCALED_PEAK, ds["rig_dominant_frequency"], "rad/s", PRINTED_UNIT, basis="derived",
+                tolerance_reason=PRINTED_REASON,
+                explanation=CONTRAST.format(printed=THESIS_SCALED_PEAK, other="scaled_periodogram_peak_rad_s",
+                                            what="scaled dominant component 2 w_n",
+                                            value=float(ds["rig_dominant_frequency"]))),
+            "scaled_periodogram_peak_rad_s": Quantity(THESIS_SCALED_PEAK, rig[0], "rad/s", PRINTED_UNIT,
+                                                      basis="calibrated", tolerance_reason=PRINTED_REASON,
+                                                      explanation=RECORD_READING),
             "scaled_periodogram_peak_spread_rad_s": Quantity(
                 None, rig_spread, "rad/s", None, ok=rig_spread == 0.0,
                 claim=f"the scaled record's periodogram peak is the same bin for all {rig.size} "

@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 from rigdyn.config import Config
 from rigdyn.scenarios.base import Quantity, provenance
 from rigdyn.scenarios.registry import register
+from rigdyn.scenarios.waves_fig6_13_selected_frequencies import CONTRAST, PRINTED_REASON, RECORD_READING
 from rigdyn.waves import (
     PiersonMoskowitz,
     elevation,
@@ -91,8 +92,12 @@ class ScaledWaves:
         height = 4 * float(np.std(y)) / p
         gap = float(np.max(np.abs(y - float(ds["height_factor"]) * ds["full_scale_elevation"].values)))
         return {
-            "periodogram_peak_rad_s": Quantity(THESIS_PEAK, peak, "rad/s", PRINTED_UNIT),
-            "dominant_component_rad_s": Quantity(THESIS_PEAK, dominant, "rad/s", PRINTED_UNIT),
+            "periodogram_peak_rad_s": Quantity(THESIS_PEAK, peak, "rad/s", PRINTED_UNIT, basis="calibrated",
+                                               tolerance_reason=PRINTED_REASON, explanation=RECORD_READING),
+            "dominant_component_rad_s": Quantity(
+                THESIS_PEAK, dominant, "rad/s", PRINTED_UNIT, basis="derived", tolerance_reason=PRINTED_REASON,
+                explanation=CONTRAST.format(printed=THESIS_PEAK, other="periodogram_peak_rad_s",
+                                            what="dominant component 2 w_n", value=dominant)),
             "significant_height_over_p": Quantity(
                 None, height, "1", None, ok=abs(height - 1) <= 0.02,
                 claim="y is scaled so that Hs_scaled / l = p: 4 std(y) of the records is p within 2 %"),
