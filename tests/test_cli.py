@@ -23,6 +23,7 @@ import rigdyn
 from rigdyn.cli import cli
 from rigdyn.config import Config
 from rigdyn.scenarios import registry
+from rigdyn.report import verdicts
 from rigdyn.scenarios.base import Quantity, provenance
 
 
@@ -59,7 +60,8 @@ class Decay:
         half_life = float(np.interp(0.5, x[::-1], t[::-1]))
         steepest = float(np.max(np.diff(x)))
         return {
-            "half_life_s": Quantity(thesis=math.log(2), reproduced=half_life, unit="s", tolerance=0.01),
+            "half_life_s": Quantity(thesis=math.log(2), reproduced=half_life, unit="s", tolerance=0.01,
+                                    basis="predicted", tolerance_reason="the 0.01 s sampling"),
             "monotonic": Quantity(None, steepest, "m", None, claim="x decreases", ok=steepest < 0),
         }
 
@@ -90,6 +92,22 @@ def invoke(*args: str) -> Result:
     return CliRunner().invoke(cli, list(args), catch_exceptions=False)
 
 
+def test_strict_fails_naming_a_flipped_verdict(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    expected = tmp_path / "expected.json"
+    monkeypatch.setattr(verdicts, "EXPECTED_PATH", expected)
+    out = tmp_path / "out"
+    assert invoke("reproduce", "test.decay", "--quick", "--out", str(out)).exit_code == 0
+    verdicts.record(json.loads((out / "summary.json").read_text()), expected)
+    result = invoke("reproduce", "test.decay", "--quick", "--strict", "--out", str(out))
+    assert result.exit_code == 0, result.output
+    data = json.loads(expected.read_text())
+    data["quick"]["test.decay"]["monotonic"] = False  # as if the claim used to fail
+    expected.write_text(json.dumps(data))
+    result = invoke("reproduce", "test.decay", "--quick", "--strict", "--out", str(out))
+    assert result.exit_code == 3
+    assert "rigdyn: verdict changed: test.decay: monotonic: expected does not hold, got holds" in result.stderr
+
+
 def test_list_shows_ids_and_titles() -> None:
     result = invoke("list")
     assert result.exit_code == 0
@@ -99,7 +117,8 @@ def test_list_shows_ids_and_titles() -> None:
 def test_reproduce_writes_data_figure_summary_and_report(tmp_path: Path) -> None:
     result = invoke("reproduce", "test.decay", "--quick", "--out", str(tmp_path), "--workers", "2")
     assert result.exit_code == 0, result.output
-    assert "test.decay: 2 of 2 quantities hold" in result.stdout
+    assert "test.decay: predicted 1 of 1 hold, claim 1 of 1 hold" in result.stdout
+    assert "all 1 scenarios: predicted 1 of 1 hold, claim 1 of 1 hold" in result.stdout
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["rigdyn_version"] == rigdyn.__version__ and summary["quick"] is True
     entry = summary["scenarios"]["test.decay"]

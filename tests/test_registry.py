@@ -146,24 +146,45 @@ def test_discovery_skips_base_and_registry(monkeypatch: pytest.MonkeyPatch) -> N
     assert "rigdyn.scenarios.base" not in imported and "rigdyn.scenarios.registry" not in imported
 
 
+P = {"basis": "predicted", "tolerance_reason": "printed to 3 decimals"}
+
+
 def test_quantity_decides_ok_from_thesis_and_tolerance() -> None:
-    q = Quantity(thesis=0.545, reproduced=np.float64(0.546), unit="Hz", tolerance=0.02)
+    q = Quantity(thesis=0.545, reproduced=np.float64(0.546), unit="Hz", tolerance=0.02, **P)
     assert q.ok is True and type(q.reproduced) is float
-    assert Quantity(thesis=1.0, reproduced=1.5, unit="m", tolerance=0.1).ok is False
-    assert Quantity(thesis=1.0, reproduced=math.nan, unit="m", tolerance=0.1).ok is False
+    assert Quantity(thesis=1.0, reproduced=1.5, unit="m", tolerance=0.1, **P).ok is False
+    assert Quantity(thesis=1.0, reproduced=math.nan, unit="m", tolerance=0.1, **P).ok is False
     with pytest.raises(ValueError, match="^ok: got True"):
-        Quantity(thesis=1.0, reproduced=1.5, unit="m", tolerance=0.1, ok=True)
+        Quantity(thesis=1.0, reproduced=1.5, unit="m", tolerance=0.1, ok=True, **P)
     with pytest.raises(ValueError, match="^tolerance"):
-        Quantity(thesis=1.0, reproduced=1.0, unit="m", tolerance=-0.1)
+        Quantity(thesis=1.0, reproduced=1.0, unit="m", tolerance=-0.1, **P)
 
 
 def test_a_claim_needs_its_statement_and_its_verdict() -> None:
     claim = Quantity(None, 3.0, "1", None, claim="period-3 motion", ok=np.True_)
-    assert claim.ok is True and claim.thesis is None
-    with pytest.raises(ValueError, match="^claim"):
+    assert claim.ok is True and claim.thesis is None and claim.basis == "claim"
+    with pytest.raises(ValueError, match="^basis"):
         Quantity(None, 3.0, "1", None, ok=True)
     with pytest.raises(ValueError, match="^ok"):
-        Quantity(None, 3.0, "1", None, claim="period-3 motion")
+        Quantity(None, 3.0, "1", None, claim="period-3 motion", basis="claim")
+
+
+def test_every_basis_states_what_it_needs() -> None:
+    with pytest.raises(ValueError, match="^basis: got 'guessed'"):
+        Quantity(1.0, 1.0, "m", 0.1, basis="guessed", tolerance_reason="r")
+    with pytest.raises(ValueError, match="^tolerance_reason"):
+        Quantity(1.0, 1.0, "m", 0.1, basis="predicted")
+    with pytest.raises(ValueError, match="^explanation"):
+        Quantity(1.0, 1.0, "m", 0.1, basis="calibrated", tolerance_reason="r")
+    with pytest.raises(ValueError, match="^ok: got True; allowed: None"):
+        Quantity(None, 1.0, "m", None, basis="reported", ok=True, explanation="no thesis value")
+    with pytest.raises(ValueError, match="^explanation"):
+        Quantity(47.9, 93.9, "%", None, basis="not comparable")
+    assert Quantity(47.9, 93.9, "%", None, basis="not comparable", explanation="experiment").ok is None
+    inferred = Quantity(None, 1.13, "kg m^2", None, basis="calibrated", explanation="J from 0.49 Hz")
+    assert inferred.ok is None
+    derived = Quantity(45.29, 45.16, "N m", 0.2, basis="derived", tolerance_reason="rounding envelope")
+    assert derived.ok is True
 
 
 @settings(max_examples=50, deadline=None)
@@ -173,7 +194,7 @@ def test_a_claim_needs_its_statement_and_its_verdict() -> None:
     tolerance=st.floats(0, 1e3),
 )
 def test_ok_is_the_absolute_error_within_tolerance(thesis: float, error: float, tolerance: float) -> None:
-    q = Quantity(thesis=thesis, reproduced=thesis + error, unit="1", tolerance=tolerance)
+    q = Quantity(thesis=thesis, reproduced=thesis + error, unit="1", tolerance=tolerance, **P)
     assert q.ok == (abs(q.reproduced - thesis) <= tolerance)
 
 

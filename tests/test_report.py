@@ -23,8 +23,9 @@ from rigdyn.report import (
 )
 from rigdyn.scenarios.base import Quantity
 
-PEAK = Quantity(thesis=0.545, reproduced=0.546, unit="Hz", tolerance=0.02)
-OFF = Quantity(thesis=1.0, reproduced=2.0, unit="m", tolerance=0.1)
+PEAK = Quantity(thesis=0.545, reproduced=0.546, unit="Hz", tolerance=0.02, basis="calibrated",
+                tolerance_reason="printed to 3 decimals", explanation="J was chosen to hit it")
+OFF = Quantity(thesis=1.0, reproduced=2.0, unit="m", tolerance=0.1, basis="predicted", tolerance_reason="a digit")
 CLAIM = Quantity(thesis=None, reproduced=3.0, unit="1", tolerance=None, claim="period-3 <motion>", ok=True)
 
 
@@ -49,17 +50,27 @@ def test_summary_has_exactly_the_design_layout() -> None:
         "status": "ok",
         "quantities": {
             "bit_speed_peak_frequency_hz": {
-                "thesis": 0.545, "reproduced": 0.546, "unit": "Hz", "tolerance": 0.02, "ok": True,
+                "basis": "calibrated", "thesis": 0.545, "reproduced": 0.546, "unit": "Hz", "tolerance": 0.02,
+                "tolerance_reason": "printed to 3 decimals", "ok": True, "explanation": "J was chosen to hit it",
             }
         },
     }
+    assert summary["counts"]["calibrated"] == {"held": 1, "not held": 0, "not judged": 0}
+    assert summary["counts"]["predicted"] == {"held": 0, "not held": 1, "not judged": 0}
+    assert summary["counts"]["claim"] == {"held": 1, "not held": 0, "not judged": 0}
 
 
 def test_a_claim_has_null_thesis_and_its_statement() -> None:
     assert quantity_entry(CLAIM) == {
-        "thesis": None, "reproduced": 3.0, "unit": "1", "tolerance": None, "ok": True,
-        "claim": "period-3 <motion>",
+        "basis": "claim", "thesis": None, "reproduced": 3.0, "unit": "1", "tolerance": None,
+        "tolerance_reason": None, "ok": True, "explanation": None, "claim": "period-3 <motion>",
     }
+
+
+def test_a_quantity_that_does_not_hold_says_why_or_unexplained() -> None:
+    assert quantity_entry(OFF)["explanation"] == "unexplained"
+    why = Quantity(1.0, 2.0, "m", 0.1, basis="derived", tolerance_reason="r", explanation="a thesis typo")
+    assert quantity_entry(why)["explanation"] == "a thesis typo"
 
 
 def test_a_failed_scenario_has_status_error_line_and_no_quantities() -> None:
@@ -71,13 +82,14 @@ def test_a_failed_scenario_has_status_error_line_and_no_quantities() -> None:
 
 
 def test_write_summary_is_strict_json_and_leaves_no_partial_file(tmp_path: Path) -> None:
-    nan = Quantity(thesis=1.0, reproduced=math.nan, unit="m", tolerance=0.1)
+    nan = Quantity(thesis=1.0, reproduced=math.nan, unit="m", tolerance=0.1, basis="predicted", tolerance_reason="r")
     summary = build_summary({"a": scenario_entry("A", 1.0, {"x": nan})}, quick=False)
     path = write_summary(summary, tmp_path / "summary.json")
     text = path.read_text(encoding="utf-8")
     assert "NaN" not in text
     assert json.loads(text)["scenarios"]["a"]["quantities"]["x"] == {
-        "thesis": 1.0, "reproduced": None, "unit": "m", "tolerance": 0.1, "ok": False,
+        "basis": "predicted", "thesis": 1.0, "reproduced": None, "unit": "m", "tolerance": 0.1,
+        "tolerance_reason": "r", "ok": False, "explanation": "unexplained",
     }
     assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
 
@@ -98,9 +110,12 @@ def test_html_is_self_contained_and_marks_each_verdict() -> None:
     assert not re.search(r"<link|<script|src=\"(?!data:)|https?://", page)
     embedded = re.findall(r'src="data:image/png;base64,([^"]+)"', page)
     assert [base64.b64decode(e) for e in embedded] == [png]
-    assert '<tr class="ok"><td>bit_speed_peak_frequency_hz</td>' in page
-    assert '<tr class="bad"><td>offset_m</td>' in page
-    assert "not ok" in page
+    assert '<tr class="ok" data-basis="calibrated"><td>bit_speed_peak_frequency_hz</td>' in page
+    assert '<tr class="bad" data-basis="predicted"><td>offset_m</td>' in page
+    assert "does not hold" in page and 'id="counts"' in page
+    assert "J was chosen to hit it" in page  # the calibration says what it is
+    caveats = page[page.index('id="caveats"'):page.index('id="index"')]
+    assert "offset_m" in caveats and "unexplained" in caveats and "bit_speed_peak" not in caveats
     assert "period-3 &lt;motion&gt;" in page and "<motion>" not in page  # text is escaped
     assert "failed: RuntimeError: diverged at step 3" in page
     assert "<td>1.2</td>" in page.replace(' class="num"', "")  # run time in the overview

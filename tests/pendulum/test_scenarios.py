@@ -69,7 +69,8 @@ def test_fig6_9_quick_claims():
 @pytest.mark.parametrize("sid", IDS)
 def test_quick_scenarios(sid):
     _, q = _run(sid, registry.get(sid).quick_config())
-    assert q and all(v.ok is not None for v in q.values())
+    assert q and all(isinstance(v.ok, bool) == (v.basis not in ("reported", "not comparable")) for v in q.values())
+    assert any(v.basis == "claim" for v in q.values())
 
 
 @pytest.fixture(scope="module")

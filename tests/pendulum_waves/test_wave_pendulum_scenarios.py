@@ -26,7 +26,11 @@ def results():
 def test_dataset_conventions_and_plot(results, id_, tmp_path):
     scenario, ds, quantities = results[id_]
     assert_dataset_roundtrips(ds, tmp_path)
-    assert quantities and all(q.ok is not None and q.claim for q in quantities.values())
+    claims = {name: q for name, q in quantities.items() if q.basis == "claim"}
+    assert claims and all(isinstance(q.ok, bool) and q.claim for q in claims.values())
+    # the caption's statement itself holds at quick sizes: a mixed response, runs that need the control
+    key = "mixed_response_fraction" if id_ == "fig6.16" else "runs_rotating_only_with_control_fraction"
+    assert claims[key].ok, claims[key].claim
     scenario.plot(ds)
 
 

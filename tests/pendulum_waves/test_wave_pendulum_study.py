@@ -59,7 +59,7 @@ def test_fig_6_23_dataset_conventions_metrics_and_plot(study, tmp_path):
     for case in "abcdef":
         for name in ("mean_R_uncontrolled", "mean_R_controlled", "fraction_R_gt_half_uncontrolled",
                      "fraction_R_gt_half_controlled", "mean_effort"):
-            assert q[f"case_{case}_{name}"].ok is not None
+            assert q[f"case_{case}_{name}"].basis == "claim" and isinstance(q[f"case_{case}_{name}"].ok, bool)
             assert "reduced run: 24 realisations per case, 20 s" in q[f"case_{case}_{name}"].claim
     assert {"controller_shifts_pdf_right_cases", "improvement_larger_at_low_p", "effort_falls_as_p_rises"} <= set(q)
     assert ds.attrs["seed"] == SMALL.seed and ds.attrs["phase_stream"] == 6013

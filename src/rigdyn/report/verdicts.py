@@ -44,7 +44,7 @@ def verdicts(summary: Mapping[str, Any]) -> Verdicts:
             for id_, entry in summary["scenarios"].items()}
 
 
-def expected_verdicts(quick: bool, path: str | Path = EXPECTED_PATH) -> Verdicts:
+def expected_verdicts(quick: bool, path: str | Path | None = None) -> Verdicts:
     """Return the expected verdicts of the quick or the full run.
 
     Parameters
@@ -52,14 +52,14 @@ def expected_verdicts(quick: bool, path: str | Path = EXPECTED_PATH) -> Verdicts
     quick : bool
         The reduced sizes (``True``) or the thesis sizes.
     path : str or Path, optional
-        The expectations file; the one shipped with the package by default.
+        The expectations file; :data:`EXPECTED_PATH`, the one shipped with the package, by default.
 
     Returns
     -------
     dict[str, dict[str, bool | None]]
         Empty when the file has no expectations for that mode.
     """
-    data = json.loads(Path(path).read_text(encoding="utf-8"))
+    data = json.loads(Path(path or EXPECTED_PATH).read_text(encoding="utf-8"))
     return data.get("quick" if quick else "full", {})
 
 
@@ -100,7 +100,7 @@ def differences(expected: Verdicts, actual: Verdicts) -> list[str]:
     return lines
 
 
-def record(summary: Mapping[str, Any], path: str | Path = EXPECTED_PATH) -> Path:
+def record(summary: Mapping[str, Any], path: str | Path | None = None) -> Path:
     """Write a run's verdicts as the expectations of its mode, keeping the other mode's.
 
     Parameters
@@ -108,7 +108,7 @@ def record(summary: Mapping[str, Any], path: str | Path = EXPECTED_PATH) -> Path
     summary : Mapping[str, Any]
         A summary.json document of a run of every scenario with its default configuration.
     path : str or Path, optional
-        The expectations file.
+        The expectations file; :data:`EXPECTED_PATH` by default.
 
     Returns
     -------
@@ -123,7 +123,7 @@ def record(summary: Mapping[str, Any], path: str | Path = EXPECTED_PATH) -> Path
     failed = [id_ for id_, entry in summary["scenarios"].items() if entry["status"] != "ok"]
     if failed:
         raise ValueError(f"scenarios: got failed runs of {', '.join(failed)}; allowed: a run where all finished")
-    path = Path(path)
+    path = Path(path or EXPECTED_PATH)
     data = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
     data["quick" if summary["quick"] else "full"] = verdicts(summary)
     path.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n", encoding="utf-8")

@@ -16,6 +16,7 @@ the uncontrolled pendulum never rotates from rest.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from typing import Literal
 
@@ -116,6 +117,18 @@ def _claim(controller: str, frequency: float, p: float) -> tuple[str, Callable[[
     return "no thesis statement for this cell: reported, not judged", None
 
 
+def _miss(ds: xr.Dataset, rate: float) -> str:
+    """Why a success rate misses its bar: the trials behind it, and a reduced run said as such."""
+    config = json.loads(ds.attrs["config"])
+    trials, seconds = ds.sizes["trial"], float(config["duration_s"])
+    reduced = trials < InitiationConfig.model_fields["trials"].default or seconds < 30.0
+    scope = f"{round(rate * trials)} of {trials} trials of {seconds:g} s"
+    if reduced:
+        return f"a reduced run ({scope}; the default is 40 trials of 30 s): too few to decide the bar"
+    return (f"a model result ({scope}): below the bar; the thesis shows single runs, not rates, so how often "
+            "its controllers start the rotation is not known")
+
+
 def initiation_metrics(ds: xr.Dataset) -> dict[str, Quantity]:
     """Success rates of every cell and the bang-bang frequency comparison."""
     out: dict[str, Quantity] = {}
@@ -125,9 +138,13 @@ def initiation_metrics(ds: xr.Dataset) -> dict[str, Quantity]:
             for p in ds["p"].values:
                 r = float(rate.sel(controller=c, frequency=f, p=p))
                 claim, decide = _claim(str(c), float(f), float(p))
-                out[success_name(str(c), float(f), float(p))] = (
-                    Quantity(None, r, "1", None, basis="reported", explanation=claim) if decide is None
-                    else Quantity(None, r, "1", None, claim=claim, ok=bool(np.isfinite(r) and decide(r))))
+                if decide is None:
+                    out[success_name(str(c), float(f), float(p))] = Quantity(
+                        None, r, "1", None, basis="reported", explanation=f"{c} at {f:g} Hz, p = {p:g}: {claim}")
+                    continue
+                ok = bool(np.isfinite(r) and decide(r))
+                out[success_name(str(c), float(f), float(p))] = Quantity(
+                    None, r, "1", None, claim=claim, ok=ok, explanation=None if ok else _miss(ds, r))
     freqs, ps = ds["frequency"].values, ds["p"].values
     if "bang_bang" in ds["controller"].values and np.isclose(ps, 0.2).any() \
             and np.isclose(freqs, 2.0).any() and np.isclose(freqs, 1.6).any():

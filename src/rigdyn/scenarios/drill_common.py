@@ -199,6 +199,12 @@ class PlantConfig(Config):
     string_damping_nms_per_rad: float = pydantic.Field(0.005, ge=0.0)
     string_stiffness_nm_per_rad: Positive = 10.0
 
+    @pydantic.field_validator("friction_row_kn")
+    @classmethod
+    def _a_table_row(cls, value: float) -> float:
+        table_3_3_law(value)  # a row that is not in Table 3.3 fails here, listing the rows, not at run time
+        return value
+
     def params(self) -> TwoDofParams:
         law = table_3_3_law(self.friction_row_kn, self.speed_unit).with_wob(self.wob_n)
         return TwoDofParams(**law.fields(), motor_inertia=self.motor_inertia_kgm2,
@@ -213,6 +219,14 @@ class ActuatorConfig(Config):
     delay_s: float = pydantic.Field(ACTUATOR_DELAY, ge=0.0)
     floor_nm: float | None = ACTUATOR_FLOOR
     ceiling_nm: float | None = None
+
+    @pydantic.model_validator(mode="after")
+    def _floor_below_ceiling(self):
+        if self.floor_nm is not None and self.ceiling_nm is not None:
+            self.require(self.floor_nm < self.ceiling_nm, {
+                "ceiling_nm": f'a torque > floor_nm = {self.floor_nm} [N m], or "none"',
+                "floor_nm": f'a torque < ceiling_nm = {self.ceiling_nm} [N m], or "none"'})
+        return self
 
 
 class SlidingModeConfig(Config):

@@ -25,7 +25,7 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.config import Config
+from rigdyn.config import Config, FieldError
 from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import PISpeedParams, SlidingModeParams, SoftTorqueParams, window_fields
 from rigdyn.scenarios.base import Quantity, provenance
@@ -73,13 +73,27 @@ class ComparisonConfig(Config):
     tune_baselines: bool = False
     rtol: Positive = 1e-9
 
+    @pydantic.field_validator("uncontrolled_window_s")
+    @classmethod
+    def _a_window(cls, window: tuple[float, float]) -> tuple[float, float]:
+        if not 0 <= window[0] < window[1]:
+            raise FieldError((), window, "a window [start, end] with 0 <= start < end [s]")
+        return window
+
     @pydantic.model_validator(mode="after")
-    def _windows_inside(self):
-        low, high = self.uncontrolled_window_s
-        if not 0 <= low < high <= self.duration_s:
-            raise ValueError(f"uncontrolled_window_s: a window inside [0, duration_s = {self.duration_s}] s")
-        if not self.switch_on_s + 10.0 < self.duration_s - self.measure_last_s:
-            raise ValueError("switch_on_s: at least 10 s before the measuring window")
+    def _window_inside(self):
+        end, duration = self.uncontrolled_window_s[1], self.duration_s
+        self.require(end <= duration, {
+            "uncontrolled_window_s": f"a window [start, end] [s] ending by duration_s = {duration} [s]",
+            "duration_s": f"a duration >= the end of uncontrolled_window_s, {end} [s]"})
+        self.require(self.save_step_s <= duration, {"save_step_s": f"a step <= duration_s = {duration} [s]",
+                                                    "duration_s": f"a duration >= save_step_s = {self.save_step_s} [s]"})
+        # the stick fraction is measured from 10 s after switch-on, the amplitudes over the last measure_last_s
+        on, last = self.switch_on_s, self.measure_last_s
+        self.require(on + 10.0 < duration - last, {
+            "switch_on_s": f"a time < duration_s - measure_last_s - 10 = {duration - last - 10.0:g} [s]",
+            "measure_last_s": f"a duration < duration_s - switch_on_s - 10 = {duration - on - 10.0:g} [s]",
+            "duration_s": f"a duration > switch_on_s + measure_last_s + 10 = {on + last + 10.0:g} [s]"})
         return self
 
 

@@ -18,7 +18,7 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.config import Config
+from rigdyn.config import Config, FieldError
 from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import SlidingModeParams
 from rigdyn.drillstring.models import OneDofParams, fixed_points_2dof
@@ -57,12 +57,26 @@ class OneDofConfig(Config):
                                                                       min_length=2)
     rtol: Positive = 1e-10
 
+    @pydantic.field_validator("wob_row_kn")
+    @classmethod
+    def _a_table_row(cls, value: float) -> float:
+        table_3_3_law(value)  # a row that is not in Table 3.3 fails here, listing the rows, not at run time
+        return value
+
+    @pydantic.field_validator("calibration_inertias_kgm2")
+    @classmethod
+    def _increasing(cls, inertias: tuple[float, ...]) -> tuple[float, ...]:
+        if any(b <= a for a, b in zip(inertias, inertias[1:])):
+            raise FieldError((), inertias, "increasing inertias > 0 [kg m^2], at least two")
+        return inertias
+
     @pydantic.model_validator(mode="after")
     def _window_inside(self):
-        if not self.window_start_s < self.duration_s:
-            raise ValueError(f"window_start_s ({self.window_start_s}) must be before duration_s ({self.duration_s})")
-        if any(b <= a for a, b in zip(self.calibration_inertias_kgm2, self.calibration_inertias_kgm2[1:])):
-            raise ValueError("calibration_inertias_kgm2 must increase")
+        start, duration = self.window_start_s, self.duration_s
+        self.require(start < duration, {"window_start_s": f"a time < duration_s = {duration} [s]",
+                                        "duration_s": f"a duration > window_start_s = {start} [s]"})
+        self.require(self.save_step_s <= duration, {"save_step_s": f"a step <= duration_s = {duration} [s]",
+                                                    "duration_s": f"a duration >= save_step_s = {self.save_step_s} [s]"})
         return self
 
     def params(self) -> OneDofParams:
@@ -211,12 +225,30 @@ class TwoDofConfig(Config):
                                                                       min_length=2)
     rtol: Positive = 1e-10
 
+    @pydantic.field_validator("zoom_s")
+    @classmethod
+    def _a_zoom(cls, zoom: tuple[float, float]) -> tuple[float, float]:
+        if not 0 <= zoom[0] < zoom[1]:
+            raise FieldError((), zoom, "a window [start, end] with 0 <= start < end [s]")
+        return zoom
+
+    @pydantic.field_validator("calibration_inertias_kgm2")
+    @classmethod
+    def _increasing(cls, inertias: tuple[float, ...]) -> tuple[float, ...]:
+        if any(b <= a for a, b in zip(inertias, inertias[1:])):
+            raise FieldError((), inertias, "increasing inertias > 0 [kg m^2], at least two")
+        return inertias
+
     @pydantic.model_validator(mode="after")
     def _window_inside(self):
-        if not self.window_start_s < self.duration_s:
-            raise ValueError(f"window_start_s ({self.window_start_s}) must be before duration_s ({self.duration_s})")
-        if any(b <= a for a, b in zip(self.calibration_inertias_kgm2, self.calibration_inertias_kgm2[1:])):
-            raise ValueError("calibration_inertias_kgm2 must increase")
+        start, duration = self.window_start_s, self.duration_s
+        self.require(start < duration, {"window_start_s": f"a time < duration_s = {duration} [s]",
+                                        "duration_s": f"a duration > window_start_s = {start} [s]"})
+        self.require(self.save_step_s <= duration, {"save_step_s": f"a step <= duration_s = {duration} [s]",
+                                                    "duration_s": f"a duration >= save_step_s = {self.save_step_s} [s]"})
+        self.require(self.zoom_s[1] <= duration, {
+            "zoom_s": f"a window [start, end] [s] ending by duration_s = {duration} [s]",
+            "duration_s": f"a duration >= the end of zoom_s, {self.zoom_s[1]} [s]"})
         return self
 
 

@@ -26,8 +26,9 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.config import Config
+from rigdyn.config import Config, FieldError
 from rigdyn.drillstring import measures
+from rigdyn.drillstring.control import MAX_WINDOWS
 from rigdyn.drillstring.presets import FIG_4_21_WINDOWS
 from rigdyn.drillstring.torque import slip_torque
 from rigdyn.scenarios.base import Quantity, provenance
@@ -54,10 +55,30 @@ class SlidingModeRunConfig(Config):
     variants: bool = False  # also run with the floor alone and with the delay alone
     rtol: Positive = 1e-10
 
+    @pydantic.field_validator("windows_s")
+    @classmethod
+    def _windows_in_order(cls, windows: tuple[tuple[float, float | None], ...]):
+        # the controller's parameter layout holds MAX_WINDOWS (on, off) pairs in increasing order
+        if not 1 <= len(windows) <= MAX_WINDOWS:
+            raise FieldError((), windows, f"a list of 1 to {MAX_WINDOWS} windows [on, off] [s]")
+        end = 0.0
+        for i, (on, off) in enumerate(windows):
+            if not (on >= end and (off is None or off > on)) or (off is None and i < len(windows) - 1):
+                raise FieldError((i,), (on, off), f'a window [on, off] with {end:g} <= on < off [s] (after the one '
+                                 'before; off "none", staying on, only for the last)')
+            end = on if off is None else off
+        return windows
+
     @pydantic.model_validator(mode="after")
     def _windows_inside(self):
-        if not self.windows_s or self.windows_s[0][0] >= self.duration_s:
-            raise ValueError("windows_s: the controller must switch on before the end of the run")
+        on, duration = self.windows_s[0][0], self.duration_s
+        self.require(on < duration, {"windows_s": f"windows whose first starts before duration_s = {duration} [s]",
+                                     "duration_s": f"a duration > the first switch-on {on} [s]"})
+        self.require(self.measure_last_s < duration, {
+            "measure_last_s": f"a duration < duration_s = {duration} [s]",
+            "duration_s": f"a duration > measure_last_s = {self.measure_last_s} [s]"})
+        self.require(self.save_step_s <= duration, {"save_step_s": f"a step <= duration_s = {duration} [s]",
+                                                    "duration_s": f"a duration >= save_step_s = {self.save_step_s} [s]"})
         return self
 
 

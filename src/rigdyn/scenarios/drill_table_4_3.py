@@ -18,7 +18,7 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.config import Config
+from rigdyn.config import Config, FieldError
 from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import SlidingModeParams
 from rigdyn.drillstring.presets import table_4_3_settings
@@ -40,14 +40,38 @@ class Table43Config(Config):
     save_step_s: Positive = SAVE_STEP_S
     plant: PlantConfig = PlantConfig()
     actuator: ActuatorConfig = ActuatorConfig()
-    cases: tuple[Literal["a", "b", "c", "d", "e", "f"], ...] = ("a", "b", "c", "d", "e", "f")
+    cases: tuple[Literal["a", "b", "c", "d", "e", "f"], ...] = pydantic.Field(("a", "b", "c", "d", "e", "f"),
+                                                                             min_length=1)
     rtol: Positive = 1e-10
+
+    @pydantic.field_validator("cases")
+    @classmethod
+    def _distinct(cls, cases: tuple[str, ...]) -> tuple[str, ...]:
+        if len(set(cases)) != len(cases):  # each case is one run, named by its letter
+            raise FieldError((), cases, "distinct Table 4.3 cases among 'a'-'f'")
+        return cases
+
+    @pydantic.field_validator("uncontrolled_window_s")
+    @classmethod
+    def _a_window(cls, window: tuple[float, float]) -> tuple[float, float]:
+        if not 0 <= window[0] < window[1]:
+            raise FieldError((), window, "a window [start, end] with 0 <= start < end [s]")
+        return window
 
     @pydantic.model_validator(mode="after")
     def _window_inside(self):
-        low, high = self.uncontrolled_window_s
-        if not 0 <= low < high <= self.duration_s:
-            raise ValueError(f"uncontrolled_window_s: a window inside [0, duration_s = {self.duration_s}] s")
+        end, duration = self.uncontrolled_window_s[1], self.duration_s
+        self.require(end <= duration, {
+            "uncontrolled_window_s": f"a window [start, end] [s] ending by duration_s = {duration} [s]",
+            "duration_s": f"a duration >= the end of uncontrolled_window_s, {end} [s]"})
+        self.require(self.save_step_s <= duration, {"save_step_s": f"a step <= duration_s = {duration} [s]",
+                                                    "duration_s": f"a duration >= save_step_s = {self.save_step_s} [s]"})
+        self.require(self.switch_on_s < duration, {
+            "switch_on_s": f"a time < duration_s = {duration} [s]",
+            "duration_s": f"a duration > switch_on_s = {self.switch_on_s} [s]"})
+        self.require(self.measure_last_s < duration, {
+            "measure_last_s": f"a duration < duration_s = {duration} [s]",
+            "duration_s": f"a duration > measure_last_s = {self.measure_last_s} [s]"})
         return self
 
 

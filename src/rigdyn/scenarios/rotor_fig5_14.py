@@ -239,14 +239,20 @@ class Table53:
         threshold = float(ds.attrs.get("lyapunov_threshold", 0.01))
         finite = lam[np.isfinite(lam)]
         median = float(np.median(finite)) if finite.size else math.nan
+        gap_why = (f"unexplained: in the model the gap is chaotic ({chaos:.0%} of its {kind.size} steps have a clearly "
+                   f"positive exponent, median {median:.3g} per period; see gap_chaotic_fraction); the thesis calls "
+                   "it quasi-periodic and prints no exponent to compare")
         return {
             "gap_width_rad_s": Quantity(width_thesis, w2.before - w3.last, "rad/s",
                                         2 * (local_step(omega, w3.last) + THESIS_DIGIT), basis="predicted",
-                                        tolerance_reason="twice the window-end tolerance (" + WINDOW_REASON + ")"),
+                                        tolerance_reason="twice the window-end tolerance (" + WINDOW_REASON + ")",
+                                        explanation="follows from the window ends period3_to_rad_s and "
+                                                    "period2_from_rad_s: see those"),
             "gap_quasi_periodic_fraction": Quantity(
                 None, qp, "1", None, ok=qp >= 0.5,
                 claim="between the period-3 and period-2 windows the motion is quasi-periodic (thesis 5.6): "
-                      "most gap steps have a largest Lyapunov exponent near zero"),
+                      "most gap steps have a largest Lyapunov exponent near zero",
+                explanation=None if qp >= 0.5 else gap_why),
             "gap_chaotic_fraction": Quantity(
                 None, chaos, "1", None, ok=chaos > qp,
                 claim="the gap is rather chaotic: more of its steps have a clearly positive largest "
@@ -254,7 +260,8 @@ class Table53:
             "gap_median_lyapunov_per_period": Quantity(
                 None, median, "1", None, ok=bool(abs(median) <= threshold),
                 claim=f"quasi-periodic motion has a largest Lyapunov exponent of the stroboscopic map near "
-                      f"zero (|lambda| <= {threshold} per forcing period)"),
+                      f"zero (|lambda| <= {threshold} per forcing period)",
+                explanation=None if abs(median) <= threshold else gap_why),
         }
 
     @staticmethod
@@ -270,13 +277,18 @@ class Table53:
             impacts = ds["n_impacts"].sel(sweep="up").values[w.first_index:w.last_index + 1]
             # with `samples` periods sampled, one impact per orbit counts samples / n, rounded either way
             one = np.abs(impacts * n / samples - 1) <= n / samples
+            most = float(np.max(impacts) * n / samples)
+            why = None if np.all(one) else (
+                f"a model result: {int(np.sum(~one))} of {one.size} steps of the window have another impact pattern "
+                f"(up to {most:g} impacts per orbit); the thesis "
+                "does not say how many impacts its orbits have")
             out[f"period{n}_one_impact_fraction"] = Quantity(
                 None, float(np.mean(one)), "1", None, ok=bool(np.all(one)),
                 claim=f"one impact per period-{n} orbit (the expected pattern) at every step of the window; "
-                      "value: fraction of its steps that have it")
+                      "value: fraction of its steps that have it", explanation=why)
             out[f"period{n}_max_impacts_per_orbit"] = Quantity(
-                None, float(np.max(impacts) * n / samples), "1", None, ok=bool(np.all(one)),
-                claim=f"most impacts per period-{n} orbit over the window's steps (1 expected)")
+                None, most, "1", None, ok=bool(np.all(one)),
+                claim=f"most impacts per period-{n} orbit over the window's steps (1 expected)", explanation=why)
         return out
 
     @staticmethod

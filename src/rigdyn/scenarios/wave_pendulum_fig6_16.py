@@ -122,7 +122,11 @@ class WaveExcitedPendulum:
             "median_R_change_second_half": Quantity(
                 None, change, "1", None, ok=change <= 0.05,
                 claim=("Fig. 6.17: R(tau) has settled by the end of the run: median |R(tau2) - R(tau2 / 2)| "
-                       "below 0.05")),
+                       "below 0.05"),
+                explanation=None if change <= 0.05 else (
+                    "unexplained: in the model the running R of a mixed response still drifts over the second "
+                    "half of the run (the sea keeps switching the pendulum between rotation and oscillation); "
+                    "the thesis shows few runs and does not say over what time R settles")),
         }
 
     def plot(self, ds: xr.Dataset) -> Figure:

@@ -26,6 +26,9 @@ __all__ = ["WavePendulumStudy", "study_metrics"]
 
 FIG_6_24_EFFORT = (0.005, 0.04)  # the effort axis of Fig. 6.24
 QUICK_REALISATIONS = 128
+EFFORT_WHY = ("a model result against Fig. 6.24: the mean effort of all runs does not fall steadily with p (see the "
+              "listing); the effort of the runs that keep rotating does (effort_of_rotating_runs_falls_as_p_rises, "
+              "the reading of Sec. 6.11), which is presumably what the figure averages")
 
 
 def _interval(values) -> str:
@@ -86,7 +89,7 @@ def study_metrics(ds: xr.Dataset) -> dict[str, Quantity]:
         lower, higher = (order[i], order[i + 1]) if i + 1 < len(order) else (order[i - 1], order[i])
         step = paired_gain(ds["effort"].sel(case=lower).values, ds["effort"].sel(case=higher).values)
         out[f"case_{case}_mean_effort"] = Quantity(
-            None, effort[0], "1", None, ok=bool(step[2] < 0),
+            None, effort[0], "1", None, ok=bool(step[2] < 0), explanation=None if step[2] < 0 else EFFORT_WHY,
             claim=(f"Fig. 6.24: the effort falls as p rises: mean effort {_interval(effort)} in case {case}; from "
                    f"case {lower} (p = {float(ds['p'].sel(case=lower))}) to case {higher} "
                    f"(p = {float(ds['p'].sel(case=higher))}) it changes by {_interval(step)} (paired) < 0{scope}"))
@@ -114,7 +117,7 @@ def study_metrics(ds: xr.Dataset) -> dict[str, Quantity]:
         falling = sum(s[2] < 0 for s in steps)
         listing = ", ".join(f"{c} {m:.4f}" for c, m in zip(order, means))
         out["effort_falls_as_p_rises"] = Quantity(
-            None, rho, "1", None, ok=falling == len(steps),
+            None, rho, "1", None, ok=falling == len(steps), explanation=None if falling == len(steps) else EFFORT_WHY,
             claim=(f"Fig. 6.24: when p increases the mean effort decreases: {falling} of {len(steps)} steps to the "
                    f"next larger p lower it significantly (paired 95 % intervals); mean efforts by p: {listing}; "
                    f"reproduced: Spearman rank correlation of p and mean effort (-1 = always falling){scope}"))
