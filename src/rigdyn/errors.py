@@ -56,8 +56,10 @@ class Status(enum.IntEnum):
 _MESSAGES = {
     Status.SUCCESS: "reached the end of the time span",
     Status.TERMINATED: "stopped at a terminal event",
-    Status.EVENT_CAP: "too many events per unit time (chattering or Zeno behaviour); add a mode that "
-    "holds the state (e.g. sticking) or raise max_event_rate",
+    Status.EVENT_CAP: "too many events per unit time, or a guard crossed again in its direction within "
+    "the nudge after its reset (chattering or Zeno behaviour, e.g. a ball bouncing to rest); the run "
+    "ends at the last event it resolved. Add a mode that holds the state (rest, sticking) entered "
+    "by the reset below a threshold, or raise max_event_rate if the events are real",
     Status.NON_FINITE: "the state became non-finite; reduce the step or check the parameters",
     Status.STEP_TOO_SMALL: "the step size fell below its minimum; loosen the tolerances or check for a "
     "discontinuity that is not declared as a guard",

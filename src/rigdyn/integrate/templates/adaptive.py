@@ -5,9 +5,19 @@ Step-size control follows Hairer, Norsett & Wanner (1993), II.4, with the same e
 guard is evaluated at the step end and at three interior points of the dense output, so a guard that
 only touches zero inside a step is still seen; the earliest crossing (in its declared direction) is
 located by the Illinois method on the dense output to ``event_tol`` seconds, the reset is applied and
-the integration restarts from the crossing. A guard that has just fired is disarmed until it moves
-away from zero (no re-firing at the point of the reset), and more than ``EVENT_WINDOW`` events within
+the integration restarts from the crossing. More than ``EVENT_WINDOW`` events within
 ``EVENT_WINDOW / max_event_rate`` seconds end the run with status ``EVENT_CAP``.
+
+Re-arming a guard that has just fired: the located state lies up to ``event_tol`` past the surface
+(the root's far side), so a reset that turns the motion back (an impact) leaves the guard on its
+firing side for a moment, about to cross back in the other direction. The guard is therefore armed
+with its value a nudge ``nu`` later along the new motion (second order, so that a return to the
+surface within the nudge is seen), and its crossings are bracketed from that point on, never from
+the reset point, where its value has the other sign: a crossing against the guard's direction is
+not taken for one in it. Where the motion leaves the surface (to first order) and is yet back on the
+firing side a nudge later (to second order), the guard has crossed twice within ``nu``, the second
+time in its direction: a Zeno accumulation (a ball coming to rest) that the nudge cannot resolve,
+and the run ends with ``EVENT_CAP`` at the last resolved event instead of passing through the guard.
 
 Delays read a history of accepted steps (their dense-output polynomials); steps land on the
 breaking points t0 + k lag of constant lags, where the solution's derivatives jump, and on the
@@ -134,6 +144,9 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
     ng = max(n_guards, 1)
     g, armed, g_prev = np.empty(ng), np.full(ng, np.nan), np.empty(ng)
     g_back, g_root = np.empty(ng), np.empty(ng)
+    # per guard: where in the step its previous two checked values lie (fractions of the step), and
+    # the time from which a guard that has just fired is armed (-inf: armed at every step start)
+    s_prev, s_back, arm_t = np.empty(ng), np.empty(ng), np.full(ng, -np.inf)
     times = np.full(EVENT_WINDOW, -np.inf)
     n_ev, n_steps, n_rej, n_rhs, i_save, i_stop = 0, 0, 0, 0, 0, 0
     status = Status.SUCCESS
@@ -221,23 +234,26 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
                 Q[i, c] = acc
         # events: check guards at interior points of the dense output, then locate the first;
         # a guard whose magnitude dips between checkpoints is probed at the parabola's vertex
-        first, t_event = -1, t_new
+        first, t_event, post = -1, t_new, 0.0
         if n_guards > 0:
-            g_prev[:] = armed
-            g_back[:] = np.nan
-            th_lo, th_back = 0.0, 0.0
+            for k in range(n_guards):
+                g_prev[k], g_back[k] = armed[k], np.nan
+                s_prev[k] = max(0.0, (arm_t[k] - t) / h)  # a guard re-armed after a reset: from there
+                s_back[k] = 0.0
             for ci in range(INTERIOR.shape[0]):
                 th = INTERIOR[ci]
                 dense(th, h, x, Q, xs)
                 guards_at(t + th * h, xs, z, p, mode, t0, x0, hist, n_hist, w, g)
                 for k in range(n_guards):
-                    gk, ak = g[k], g_prev[k]
+                    if th <= s_prev[k]:  # not armed yet: it fired less than a nudge ago
+                        continue
+                    gk, ak, th_lo = g[k], g_prev[k], s_prev[k]
                     if math.isnan(gk) or math.isnan(ak) or ak == 0.0:
-                        g_back[k], g_prev[k] = ak, gk
+                        g_back[k], g_prev[k], s_back[k], s_prev[k] = ak, gk, th_lo, th
                         continue
                     lo, hi, glo, ghi = th_lo, th, ak, gk
                     if gk != 0.0 and (gk > 0.0) == (ak > 0.0):
-                        bk = g_back[k]
+                        bk, th_back = g_back[k], s_back[k]
                         crossed = False
                         if not math.isnan(bk) and abs(ak) < abs(bk) and abs(ak) < abs(gk) and (bk > 0.0) == (ak > 0.0):
                             tv = vertex(th_back, bk, th_lo, ak, th, gk)
@@ -247,19 +263,18 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
                                 lo, glo = (th_back, bk) if tv < th_lo else (th_lo, ak)
                                 hi, ghi, crossed = tv, g_root[k], True
                         if not crossed:
-                            g_back[k], g_prev[k] = ak, gk
+                            g_back[k], g_prev[k], s_back[k], s_prev[k] = ak, gk, th_lo, th
                             continue
                     rising = glo < 0.0
                     if (directions[k] == 1 and not rising) or (directions[k] == -1 and rising):
-                        g_back[k], g_prev[k] = ak, gk
+                        g_back[k], g_prev[k], s_back[k], s_prev[k] = ak, gk, th_lo, th
                         continue
                     tk = t + h * illinois(k, lo, hi, glo, ghi, t, h, x, Q, z, p, mode, t0, x0, hist, n_hist,
                                           w, xs, g_root, event_tol)
                     if first < 0 or tk < t_event:
-                        first, t_event = k, tk
+                        first, t_event, post = k, tk, 1.0 if rising else -1.0
                 if first >= 0:
                     break
-                th_back, th_lo = th_lo, th
         t_end = t_event if first >= 0 else t_new
         # record the step (up to the event) in the delay history and the outputs
         if n_delays > 0:
@@ -282,6 +297,8 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
             if n_guards > 0:
                 guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
                 for k in range(n_guards):
+                    if arm_t[k] > t:  # fired less than a nudge ago: keeps the value it was armed with
+                        continue
                     if math.isnan(g[k]):
                         armed[k] = np.nan
                     elif g[k] != 0.0:
@@ -300,7 +317,7 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
                 if n_guards > 0:
                     guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
                     for k in range(n_guards):
-                        if math.isnan(g[k]) or (g[k] != 0.0 and not armed[k] == 0.0):
+                        if arm_t[k] <= t and (math.isnan(g[k]) or (g[k] != 0.0 and not armed[k] == 0.0)):
                             armed[k] = g[k]
             h *= factor
             continue
@@ -326,16 +343,32 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
         if status != Status.SUCCESS:
             break
         guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
-        armed[:] = g
+        for k in range(n_guards):
+            if arm_t[k] <= t:
+                armed[k] = g[k]
         deriv(t, x, z, p, mode, t0, x0, hist, n_hist, w, K[0])
         n_rhs += 1
-        # the guard that fired sits at zero: arm it with its sign a nudge later along the new
-        # motion, so it cannot fire again at the reset point but sees the next crossing
-        nudge = max(100.0 * event_tol, 1e-12 * abs(t))
-        for i in range(nx):
-            xs[i] = x[i] + nudge * K[0, i]
-        guards_at(t + nudge, xs, z, p, mode, t0, x0, hist, n_hist, w, g)
-        armed[first] = g[first]
+        if not math.isnan(g[first]):
+            # the guard that fired sits at zero, up to event_tol past it: armed with its value a
+            # nudge later along the new motion, from where its crossings are bracketed (module
+            # docstring); first order (xs) for the direction it leaves in, Heun (ytmp) for where it is
+            nudge = max(100.0 * event_tol, 1e-12 * abs(t))
+            for i in range(nx):
+                xs[i] = x[i] + nudge * K[0, i]
+            guards_at(t + nudge, xs, z, p, mode, t0, x0, hist, n_hist, w, g)
+            leaves = g[first] != 0.0 and (g[first] > 0.0) != (post > 0.0)
+            deriv(t + nudge, xs, z, p, mode, t0, x0, hist, n_hist, w, K[1])
+            n_rhs += 1
+            for i in range(nx):
+                ytmp[i] = x[i] + 0.5 * nudge * (K[0, i] + K[1, i])
+            guards_at(t + nudge, ytmp, z, p, mode, t0, x0, hist, n_hist, w, g)
+            back = g[first] == 0.0 or (g[first] > 0.0) == (post > 0.0)
+            if leaves and back:  # crossed again, in its direction, within the nudge: unresolvable
+                status = Status.EVENT_CAP
+                break
+            armed[first], arm_t[first] = g[first], t + nudge
+        else:
+            armed[first], arm_t[first] = np.nan, -np.inf
         # an event that lands on a stop or a sample instant: pass the stop, take the sample
         while i_stop < tstops.shape[0] and t >= tstops[i_stop]:
             i_stop += 1
@@ -346,6 +379,6 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
             n_rhs += 1
             guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
             for k in range(n_guards):
-                if k != first and (math.isnan(g[k]) or g[k] != 0.0):
+                if k != first and arm_t[k] <= t and (math.isnan(g[k]) or g[k] != 0.0):
                     armed[k] = g[k]
     return status, i_save, n_ev, n_steps, n_rej, n_rhs, mode

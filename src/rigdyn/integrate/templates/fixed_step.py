@@ -4,6 +4,10 @@ A step of size h from t_a: RK4 to t_b; if a guard changed sign (in its declared 
 crossing is located on the cubic Hermite interpolant of (x_a, f_a, x_b, f_b) by the Illinois method,
 the state at the crossing is recomputed by an RK4 sub-step of length t* - t_a, the guard's reset is
 applied and the rest of the step is integrated in the new mode, so members stay on the common grid.
+The guard that fired is re-armed as in the adaptive integrator (``templates/adaptive.py``): with
+its value a nudge (1e-7 steps) later along the new motion, here from an RK4 sub-step, and bracketed
+from there; a guard that crosses again in its direction within the nudge ends the member with
+``EVENT_CAP``.
 Delayed states are read from a ring buffer of grid values and derivatives (cubic Hermite), which keeps
 RK4's fourth order when every lag is at least one step.
 
@@ -48,8 +52,9 @@ from rigdyn.integrate.numerics import EVENT_WINDOW, MAX_EVENTS_PER_STEP, ROOT_IT
 #   k: RK4 stages k1..k4 (rows 0..3); tmp: the stage state
 #   fb, xs, xe: derivative at the step's end, state there, state at a crossing
 #   g_a, g_b, armed: guards at the step's start (and scratch), at its end, and their armed signs
+#   arm_t: the time [s] from which a guard that has just fired is armed (-inf: at every step start)
 #   times: the times of the last EVENT_WINDOW events
-Work = namedtuple("Work", "u xd lag hist u_mid u_end ring_x ring_f k tmp fb xs xe g_a g_b armed times")
+Work = namedtuple("Work", "u xd lag hist u_mid u_end ring_x ring_f k tmp fb xs xe g_a g_b armed arm_t times")
 
 
 @jit
@@ -58,7 +63,7 @@ def new_work(nx, size):
     return Work(np.zeros(nu), np.zeros(nd), np.zeros(nd), np.zeros(nx), np.zeros(nu), np.zeros(nu),
                 np.zeros((size, nx)), np.zeros((size, nx)), np.empty((4, nx)), np.empty(nx), np.empty(nx),
                 np.empty(nx), np.empty(nx), np.empty(ng), np.empty(ng), np.full(ng, np.nan),
-                np.full(EVENT_WINDOW, -np.inf))
+                np.full(ng, -np.inf), np.full(EVENT_WINDOW, -np.inf))
 
 
 @glue
@@ -211,13 +216,16 @@ def guards_at_end(t, y, z, p, mode, t0, h, x0, w, newest, g):
 
 
 @glue
-def arm(g, armed):
-    """Guards armed with their sign at the start of a step (NaN: inactive; 0: keep the last sign)."""
+def arm(g, w, t):
+    """Guards armed with their sign at the start t of a step (NaN: inactive; 0: keep the last sign),
+    but for one that fired less than a nudge ago, which keeps the value it was armed with."""
     for k in range(n_guards):
+        if w.arm_t[k] > t:
+            continue
         if math.isnan(g[k]):
-            armed[k] = np.nan
+            w.armed[k] = np.nan
         elif g[k] != 0.0:
-            armed[k] = g[k]
+            w.armed[k] = g[k]
 
 
 @glue
@@ -232,9 +240,9 @@ def crosses(k, g_end, g_armed):
 
 
 @glue
-def any_crossing(w):
+def any_crossing(w, tb):
     for k in range(n_guards):
-        if crosses(k, w.g_b[k], w.armed[k]):
+        if w.arm_t[k] < tb and crosses(k, w.g_b[k], w.armed[k]):
             return True
     return False
 
@@ -258,9 +266,10 @@ def rk4_call(t, y, dt, z, p, mode, t0, h, x0, w, newest, out):
 
 
 @lean
-def locate(k, ta, xa, fa, tb, xb, fb, glo, ghi, z, p, mode, t0, h, x0, w, newest, g):
-    """Crossing time of guard k in (ta, tb] on the Hermite interpolant (Illinois method)."""
-    lo, hi = ta, tb
+def locate(k, ta, xa, fa, tb, xb, fb, lo, glo, ghi, z, p, mode, t0, h, x0, w, newest, g):
+    """Crossing time of guard k in (lo, tb] (ta <= lo: where glo was taken) on the Hermite
+    interpolant over (ta, tb) (Illinois method)."""
+    hi = tb
     dt = tb - ta
     side = 0
     for _ in range(ROOT_ITERATIONS):
@@ -293,12 +302,13 @@ def first_crossing(ta, x, tb, z, p, mode, t0, h, x0, w, newest):
     """The guard that crosses first in (ta, tb] in its direction, and when: (-1, tb) if none."""
     first, t_first = -1, tb
     for k in range(n_guards):
-        if not crosses(k, w.g_b[k], w.armed[k]):
+        if w.arm_t[k] >= tb or not crosses(k, w.g_b[k], w.armed[k]):
             continue
         if first < 0:
             deriv_call(tb, w.xs, z, p, mode, t0, h, x0, w, newest, w.u, w.fb)
-        tk = tb if w.g_b[k] == 0.0 else locate(k, ta, x, w.k[0], tb, w.xs, w.fb, w.armed[k], w.g_b[k],
-                                               z, p, mode, t0, h, x0, w, newest, w.g_a)
+        # a guard armed after a reset inside (ta, tb) is bracketed from where it was armed
+        tk = tb if w.g_b[k] == 0.0 else locate(k, ta, x, w.k[0], tb, w.xs, w.fb, max(ta, w.arm_t[k]), w.armed[k],
+                                               w.g_b[k], z, p, mode, t0, h, x0, w, newest, w.g_a)
         if tk < t_first or first < 0:
             first, t_first = k, tk
     return first, t_first
@@ -312,6 +322,7 @@ def take_event(k, tk, ta, x, z, p, mode, t0, h, x0, w, newest, max_rate, n_event
     field just after the jump."""
     ok = rk4_call(ta, x, tk - ta, z, p, mode, t0, h, x0, w, newest, w.xe)
     copy(w.xe, x)
+    post = 1.0 if w.armed[k] < 0.0 else -1.0  # the side of the guard the crossing went to
     guards_call(tk, x, z, p, mode, t0, h, x0, w, newest, w.g_a)
     mode = jump(k, tk, x, w.u, z, p, mode)
     n_events += 1
@@ -325,15 +336,27 @@ def take_event(k, tk, ta, x, z, p, mode, t0, h, x0, w, newest, max_rate, n_event
     if status != Status.SUCCESS:
         return ok, status, mode, n_events
     guards_call(tk, x, z, p, mode, t0, h, x0, w, newest, w.g_a)
-    copy(w.g_a, w.armed)
+    for j in range(n_guards):
+        if w.arm_t[j] <= tk:
+            w.armed[j] = w.g_a[j]
     deriv_call(tk, x, z, p, mode, t0, h, x0, w, newest, w.u, w.k[0])
-    # the guard that fired sits at zero: arm it with its sign a nudge later along the new motion,
-    # so it cannot fire again at the reset point but sees the next crossing
+    if math.isnan(w.g_a[k]):
+        w.armed[k], w.arm_t[k] = np.nan, -np.inf
+        return ok, status, mode, n_events
+    # the guard that fired sits at zero, up to the root tolerance past it: armed with its value a
+    # nudge later along the new motion, from where its crossings are bracketed (see
+    # templates/adaptive.py); first order for the direction it leaves in, RK4 for where it is
     nudge = 1e-7 * h
     for i in range(x.shape[0]):
         w.xe[i] = x[i] + nudge * w.k[0][i]
     guards_call(tk + nudge, w.xe, z, p, mode, t0, h, x0, w, newest, w.g_a)
-    w.armed[k] = w.g_a[k]
+    leaves = w.g_a[k] != 0.0 and (w.g_a[k] > 0.0) != (post > 0.0)
+    ok &= rk4_call(tk, x, nudge, z, p, mode, t0, h, x0, w, newest, w.xe)
+    guards_call(tk + nudge, w.xe, z, p, mode, t0, h, x0, w, newest, w.g_a)
+    back = w.g_a[k] == 0.0 or (w.g_a[k] > 0.0) == (post > 0.0)
+    if leaves and back:  # crossed again, in its direction, within the nudge: unresolvable
+        return ok, Status.EVENT_CAP, mode, n_events
+    w.armed[k], w.arm_t[k] = w.g_a[k], tk + nudge
     return ok, status, mode, n_events
 
 
@@ -374,16 +397,16 @@ def integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_
         if n_guards > 0:
             if n == 0 or sampling:
                 guards_call(t, x, z, p, mode, t0, h, x0, w, n, w.g_a)
-                arm(w.g_a, w.armed)
+                arm(w.g_a, w, t)
             else:  # the guards here are those at the last step's end
-                arm(w.g_b, w.armed)
+                arm(w.g_b, w, t)
         ta, tb = t, t0 + (n + 1) * h
         for _ in range(MAX_EVENTS_PER_STEP + 1):
             ok &= rk4(ta, x, tb - ta, z, p, mode, t0, h, x0, w, n, w.xs)
             if n_guards == 0:
                 break
             guards_at_end(tb, w.xs, z, p, mode, t0, h, x0, w, n, w.g_b)
-            if not any_crossing(w):
+            if not any_crossing(w, tb):
                 break
             if _ == MAX_EVENTS_PER_STEP:
                 status = Status.EVENT_CAP
