@@ -108,6 +108,17 @@ def test_strict_fails_naming_a_flipped_verdict(tmp_path: Path, monkeypatch: pyte
     assert "rigdyn: verdict changed: test.decay: monotonic: expected does not hold, got holds" in result.stderr
 
 
+def test_reproducing_one_scenario_keeps_the_others_of_the_same_sizes(tmp_path: Path) -> None:
+    assert invoke("reproduce", "--quick", "--out", str(tmp_path)).exit_code == 1  # test.broken fails
+    result = invoke("reproduce", "test.decay", "--quick", "--out", str(tmp_path))
+    assert result.exit_code == 0, result.output  # the earlier failure is reported, not re-judged
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert set(summary["scenarios"]) == {"test.decay", "test.broken"}
+    assert "2 scenarios, 1 from an earlier run" in result.stdout
+    invoke("reproduce", "test.decay", "--out", str(tmp_path))  # other sizes: the quick entries go
+    assert list(json.loads((tmp_path / "summary.json").read_text())["scenarios"]) == ["test.decay"]
+
+
 def test_list_shows_ids_and_titles() -> None:
     result = invoke("list")
     assert result.exit_code == 0
@@ -118,7 +129,7 @@ def test_reproduce_writes_data_figure_summary_and_report(tmp_path: Path) -> None
     result = invoke("reproduce", "test.decay", "--quick", "--out", str(tmp_path), "--workers", "2")
     assert result.exit_code == 0, result.output
     assert "test.decay: predicted 1 of 1 hold, claim 1 of 1 hold" in result.stdout
-    assert "all 1 scenarios: predicted 1 of 1 hold, claim 1 of 1 hold" in result.stdout
+    assert "all 1 scenarios run: predicted 1 of 1 hold, claim 1 of 1 hold" in result.stdout
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["rigdyn_version"] == rigdyn.__version__ and summary["quick"] is True
     entry = summary["scenarios"]["test.decay"]

@@ -213,11 +213,11 @@ def test_provenance_without_git(monkeypatch: pytest.MonkeyPatch) -> None:
         raise FileNotFoundError("git")
 
     monkeypatch.setattr(base.subprocess, "run", no_git)
-    base._git_sha.cache_clear()
+    base.git_sha.cache_clear()
     try:
         assert "git_sha" not in provenance(Empty())
     finally:
-        base._git_sha.cache_clear()
+        base.git_sha.cache_clear()
 
 
 def test_provenance_git_failure_is_not_an_error(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -225,11 +225,11 @@ def test_provenance_git_failure_is_not_an_error(monkeypatch: pytest.MonkeyPatch)
         raise subprocess.CalledProcessError(128, "git")
 
     monkeypatch.setattr(base.subprocess, "run", failing)
-    base._git_sha.cache_clear()
+    base.git_sha.cache_clear()
     try:
         assert "git_sha" not in provenance(Empty())
     finally:
-        base._git_sha.cache_clear()
+        base.git_sha.cache_clear()
 
 
 def _dataset(**attrs: object) -> xr.Dataset:

@@ -199,7 +199,8 @@ def reproduce(
         status = _run_scenarios(jobs, folder, workers, quick=quick, execution=execution)
     if strict:
         summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
-        changed = differences(expected_verdicts(quick), verdicts(summary))
+        ran = {s.id for s, _ in jobs}
+        changed = differences(expected_verdicts(quick), {k: v for k, v in verdicts(summary).items() if k in ran})
         for line in changed:
             click.echo(f"rigdyn: verdict changed: {line}", err=True)
         if changed and status == 0:
@@ -249,21 +250,43 @@ def _run_scenarios(
     jobs: list[tuple[Scenario, Callable[[], Config]]], out: Path, workers: int, *, quick: bool,
     execution: Execution | None = None,
 ) -> int:
-    """Run each scenario, rewriting summary.json and report.html after each; return the exit status."""
+    """Run each scenario, rewriting summary.json and report.html after each; return the exit status.
+
+    The entries of an earlier run of the same sizes in ``out`` stay in the summary and the report beside
+    the ones run now, so that reproducing one scenario into a full output folder replaces that one alone.
+    """
     import matplotlib
 
     matplotlib.use("agg")  # a batch job draws to files, never to a window
-    entries: dict[str, dict[str, Any]] = {}
+    entries = _earlier_entries(out, quick)
+    ran: dict[str, dict[str, Any]] = {}
+    for scenario, _ in jobs:  # a scenario run now is no longer reported from the earlier run
+        entries.pop(scenario.id, None)
     _write_reports(entries, out, quick)
     with tqdm(jobs, desc="scenarios", unit="scenario", file=sys.stderr, disable=None) as bar:
         for scenario, configure in bar:
             bar.set_postfix_str(scenario.id)
-            entries[scenario.id] = _run_one(scenario, configure, out, workers, execution)
+            entries[scenario.id] = ran[scenario.id] = _run_one(scenario, configure, out, workers, execution)
             _write_reports(entries, out, quick)
-            tqdm.write(_result_line(scenario.id, entries[scenario.id], out), file=sys.stdout)
-    tqdm.write(f"all {len(entries)} scenarios: {_counts_line(verdict_counts(entries))}", file=sys.stdout)
-    failed = any(entry["status"] != "ok" for entry in entries.values())
+            tqdm.write(_result_line(scenario.id, ran[scenario.id], out), file=sys.stdout)
+    tqdm.write(f"all {len(ran)} scenarios run: {_counts_line(verdict_counts(ran))}", file=sys.stdout)
+    if len(entries) > len(ran):
+        tqdm.write(f"{out / 'report.html'}: {len(entries)} scenarios, {len(entries) - len(ran)} from an earlier run: "
+                   f"{_counts_line(verdict_counts(entries))}", file=sys.stdout)
+    failed = any(entry["status"] != "ok" for entry in ran.values())
     return EXIT_FAILED if failed else 0
+
+
+def _earlier_entries(out: Path, quick: bool) -> dict[str, dict[str, Any]]:
+    """The scenario entries of an earlier summary.json in ``out`` of the same sizes (none otherwise)."""
+    try:
+        summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+        if summary.get("quick") is not quick:
+            return {}
+        return {id_: entry for id_, entry in summary["scenarios"].items()
+                if all("basis" in q for q in entry["quantities"].values())}  # not from an older rigdyn
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return {}
 
 
 def _run_one(

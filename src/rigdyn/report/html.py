@@ -63,13 +63,16 @@ def render_html(summary: Mapping[str, Any], figures: Mapping[str, bytes]) -> str
     """
     scenarios = summary["scenarios"]
     mode = "quick (reduced sizes)" if summary["quick"] else "thesis sizes"
+    commit = f" (commit {_e(summary['git_sha'][:12])})" if summary.get("git_sha") else ""
+    total = sum(entry["seconds"] for entry in scenarios.values())
     parts = [
         "<!DOCTYPE html>",
         '<html lang="en"><head><meta charset="utf-8">'
         '<meta name="viewport" content="width=device-width, initial-scale=1"><title>rigdyn report</title>',
         f"<style>{_CSS}</style></head><body>",
         "<h1>rigdyn: thesis figures reproduced</h1>",
-        f"<p>rigdyn {_e(summary['rigdyn_version'])}, {mode}.</p>",
+        f"<p>rigdyn {_e(summary['rigdyn_version'])}{commit}, {mode}; written {_e(summary.get('created', ''))}, "
+        f"{total:.0f} s of scenario time.</p>",
         _counts(verdict_counts(scenarios)),
         _caveats(scenarios),
         _overview(scenarios),

@@ -17,6 +17,7 @@ has a ``"claim"`` string; a failed scenario has ``"status": "failed"``, an ``"er
 
 from __future__ import annotations
 
+import datetime
 import json
 import math
 import os
@@ -25,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import rigdyn
-from rigdyn.scenarios.base import BASES, Quantity
+from rigdyn.scenarios.base import BASES, Quantity, git_sha
 
 UNEXPLAINED = "unexplained"  # the explanation of a quantity that does not hold and says nothing
 
@@ -134,14 +135,20 @@ def build_summary(scenarios: Mapping[str, Mapping[str, Any]], *, quick: bool) ->
     Returns
     -------
     dict[str, Any]
-        The summary.json document: version, mode, :func:`verdict_counts` and the scenarios.
+        The summary.json document: version, time of writing (UTC), mode, :func:`verdict_counts`,
+        the scenarios and, in a git checkout, the commit.
     """
-    return {
+    summary = {
         "rigdyn_version": rigdyn.__version__,
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "quick": bool(quick),
         "counts": verdict_counts(scenarios),
         "scenarios": dict(scenarios),
     }
+    sha = git_sha()
+    if sha is not None:
+        summary["git_sha"] = sha
+    return summary
 
 
 def write_summary(summary: Mapping[str, Any], path: str | Path) -> Path:

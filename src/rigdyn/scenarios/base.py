@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     import matplotlib.figure
     import xarray
 
-__all__ = ["BASES", "Basis", "Quantity", "Scenario", "check_dataset", "provenance"]
+__all__ = ["BASES", "Basis", "Quantity", "Scenario", "check_dataset", "git_sha", "provenance"]
 
 
 @runtime_checkable
@@ -192,14 +192,14 @@ def provenance(config: Config, seed: int | None = None) -> dict[str, str | int]:
     if seed is not None:
         # NetCDF integers are 64-bit; a larger seed (e.g. 128-bit entropy) is kept exactly as text.
         attrs["seed"] = int(seed) if -(2**63) <= int(seed) < 2**63 else str(int(seed))
-    sha = _git_sha()
+    sha = git_sha()
     if sha is not None:
         attrs["git_sha"] = sha
     return attrs
 
 
 @functools.cache
-def _git_sha() -> str | None:
+def git_sha() -> str | None:
     """Return the commit of the rigdyn source tree, or ``None`` when it is not a git checkout.
 
     Returns
