@@ -7,6 +7,7 @@ the whole machinery runs for real: registry, configs, Dataset checks, NetCDF, PN
 from __future__ import annotations
 
 import json
+import os
 import math
 import subprocess
 import sys
@@ -117,6 +118,18 @@ def test_reproducing_one_scenario_keeps_the_others_of_the_same_sizes(tmp_path: P
     assert "2 scenarios, 1 from an earlier run" in result.stdout
     invoke("reproduce", "test.decay", "--out", str(tmp_path))  # other sizes: the quick entries go
     assert list(json.loads((tmp_path / "summary.json").read_text())["scenarios"]) == ["test.decay"]
+
+
+def test_an_out_folder_without_write_permission_is_a_usage_error(tmp_path: Path,
+                                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    def refuse(self: Path, data: bytes) -> int:  # as a read-only folder answers (root is never refused)
+        raise PermissionError(13, "Permission denied", str(self))
+
+    monkeypatch.setattr(Path, "write_bytes", refuse)
+    result = invoke("reproduce", "test.decay", "--quick", "--out", str(tmp_path))
+    assert result.exit_code == 2
+    assert result.stderr == (f"rigdyn: error: --out: got {str(tmp_path)!r}; allowed: a folder this user can write "
+                             "to (Permission denied)\n")
 
 
 def test_list_shows_ids_and_titles() -> None:

@@ -243,6 +243,12 @@ def _output_folder(out: str) -> Path:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise ConfigError("--out", out, f"a folder that can be created ({error.strerror})") from None
+    probe = path / f".rigdyn-write-test-{os.getpid()}"
+    try:  # before any scenario runs: a folder that takes no files would lose every result
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as error:
+        raise ConfigError("--out", out, f"a folder this user can write to ({error.strerror})") from None
     return path
 
 
