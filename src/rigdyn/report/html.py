@@ -21,10 +21,14 @@ __all__ = ["render_html", "write_html"]
 _CSS = """
 body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 70em; padding: 0 1em; color: #222; }
 .scroll { overflow-x: auto; }
-table { border-collapse: collapse; margin: 0.5em 0 1.5em; }
+table { border-collapse: collapse; margin: 0.5em 0 1.5em; max-width: 100%; }
+table#caveats, table.quantities { width: 100%; }
 th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: left; vertical-align: top; }
+td { overflow-wrap: anywhere; }
+th, td.basis { white-space: nowrap; overflow-wrap: normal; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
-td.text { min-width: 16em; }
+td.text { width: 45%; }
+tr.words td { border-top: none; padding: 0 0.6em 0.5em 1.5em; color: #333; font-size: 0.92em; }
 tr.ok td.verdict { background: #d8f0d8; }
 tr.bad td.verdict { background: #f6d0d0; font-weight: bold; }
 tr.failed td { background: #f6d0d0; }
@@ -116,7 +120,7 @@ def _counts(counts: Mapping[str, Mapping[str, int]]) -> str:
             "<th>not judged</th><th>what it is</th></tr>"]
     for basis, tally in counts.items():
         cells = "".join(f'<td class="num">{tally[k]}</td>' for k in ("held", "not held", "not judged"))
-        rows.append(f'<tr data-basis="{_e(basis)}"><td>{_e(basis)}</td>{cells}'
+        rows.append(f'<tr data-basis="{_e(basis)}"><td class="basis">{_e(basis)}</td>{cells}'
                     f"<td>{_e(_BASIS_MEANING[basis])}</td></tr>")
     rows.append("</table></div>")
     return "\n".join(rows)
@@ -132,7 +136,7 @@ def _caveats(scenarios: Mapping[str, Any]) -> str:
         for name, q in entry["quantities"].items():
             if q["ok"] is False:
                 rows.append(f'<tr class="bad"><td><a href="#{_e(id_)}">{_e(id_)}</a></td><td>{_e(name)}</td>'
-                            f'<td>{_e(q["basis"])}</td><td class="text">{_e(q["explanation"])}</td></tr>')
+                            f'<td class="basis">{_e(q["basis"])}</td><td class="text">{_e(q["explanation"])}</td></tr>')
     if not rows:
         return "<p>Every judged quantity holds.</p>"
     return "\n".join([
@@ -172,9 +176,10 @@ def _section(id_: str, entry: Mapping[str, Any], png: bytes | None) -> str:
 
 
 def _table(quantities: Mapping[str, Mapping[str, Any]]) -> str:
+    """One row of numbers per quantity, and below it, across the table, what it states and why."""
     rows = [
         '<div class="scroll"><table class="quantities"><tr><th>quantity</th><th>basis</th><th>thesis</th>'
-        "<th>reproduced</th><th>unit</th><th>tolerance</th><th>verdict</th><th>statement and explanation</th></tr>"
+        "<th>reproduced</th><th>unit</th><th>tolerance</th><th>verdict</th></tr>"
     ]
     for name, q in quantities.items():
         css, verdict = {True: ("ok", "holds"), False: ("bad", "does not hold")}.get(q["ok"], ("", "not judged"))
@@ -184,13 +189,14 @@ def _table(quantities: Mapping[str, Mapping[str, Any]]) -> str:
         if q.get("tolerance_reason"):
             words.append(f'<span class="reason">tolerance: {_e(q["tolerance_reason"])}</span>')
         rows.append(
-            f'<tr class="{css}" data-basis="{_e(q["basis"])}"><td>{_e(name)}</td><td>{_e(q["basis"])}</td>'
+            f'<tr class="{css}" data-basis="{_e(q["basis"])}"><td>{_e(name)}</td><td class="basis">{_e(q["basis"])}</td>'
             f'<td class="num">{_number(q["thesis"])}</td>'
             f'<td class="num">{_number(q["reproduced"])}</td><td>{_e(q["unit"])}</td>'
             f'<td class="num">{_number(q["tolerance"])}</td>'
-            f'<td class="verdict{"" if css else " none"}">{verdict}</td>'
-            f'<td class="text">{"<br>".join(words)}</td></tr>'
+            f'<td class="verdict{"" if css else " none"}">{verdict}</td></tr>'
         )
+        if words:
+            rows.append(f'<tr class="words"><td colspan="7">{"<br>".join(words)}</td></tr>')
     rows.append("</table></div>")
     return "\n".join(rows)
 

@@ -19,7 +19,7 @@ import xarray as xr
 
 from rigdyn.analysis.bifurcation import (Observables, ResponseKind, SweepOptions, SweepResult, Window,
                                          response_label, response_windows, sweep, sweep_up_down)
-from rigdyn.config import Config
+from rigdyn.config import Config, FieldError
 from rigdyn.core.system import Variable
 from rigdyn.integrate.solve import solve
 from rigdyn.plots import rotor as rplot
@@ -63,12 +63,15 @@ class SweepSettings(Config):
     # sweep's tolerances) instead of two solves per iterate at rtol 1e-11 ("benettin").
     lyapunov_method: Literal["twin", "benettin"] = "twin"
 
-    @pydantic.field_validator("sampling_periods")
-    @classmethod
-    def _enough_samples(cls, value: int, info: pydantic.ValidationInfo) -> int:
-        if "max_period" in info.data and value < 2 * info.data["max_period"]:
-            raise ValueError(f"an integer >= 2 * max_period = {2 * info.data['max_period']}")
-        return value
+    @pydantic.model_validator(mode="after")
+    def _enough_samples(self):
+        # after all fields: max_period is declared after sampling_periods, so a field validator of
+        # sampling_periods would not see it (sampling_periods = 2 with max_period = 24 passed)
+        periods, longest = self.sampling_periods, self.max_period
+        self.require(periods >= 2 * longest, {
+            "sampling_periods": f"an integer >= 2 * max_period = {2 * longest}",
+            "max_period": f"an integer <= sampling_periods / 2 = {periods // 2}"})
+        return self
 
     def options(self, gamma: float) -> SweepOptions:
         """The engine's options for the rotor: rotor states compared in units of gamma, gamma omega."""
@@ -141,10 +144,13 @@ def main_windows(windows: list[Window], sequence: tuple[str, ...]) -> dict[str, 
     return found
 
 
-def _window_end_why(got: float, printed: float) -> str:
+def _window_end_why(got: float, printed: float, step: float) -> str:
     """Why a window end of the sweep misses the printed one."""
     if not math.isfinite(got):
         return "the sweep did not find this window"
+    if step > 0.0101:
+        return (f"a reduced sweep (step {step:.3g} rad/s and shorter transients; the thesis' step is 0.01 rad/s): "
+                f"{got - printed:+.2f} rad/s from the printed end")
     return (f"unexplained: {got - printed:+.2f} rad/s from the printed end; the thesis prints neither its sweep's "
             "transient length nor its classification tolerance, and an end next to a fold or a period-doubling "
             "moves with both")
@@ -175,8 +181,12 @@ class Table53Config(Config):
     @pydantic.field_validator("segments")
     @classmethod
     def _increasing(cls, value):
-        if not value or any(not (0 < a < b and 0 < h <= b - a) for a, b, h in value):
-            raise ValueError("(start, stop, step) triples with 0 < start < stop and 0 < step <= stop - start [rad/s]")
+        if not value:
+            raise FieldError((), value, "a non-empty list of [start, stop, step] segments [rad/s]")
+        for i, (a, b, h) in enumerate(value):
+            if not (0 < a < b and 0 < h <= b - a):
+                raise FieldError((i,), (a, b, h), "[start, stop, step] with 0 < start < stop and 0 < step <= "
+                                 "stop - start [rad/s]")
         return value
 
 
@@ -218,7 +228,8 @@ class Table53:
             tolerance = local_step(omega, value) + THESIS_DIGIT
             q[f"{name}_rad_s"] = Quantity(value, got, "rad/s", tolerance, basis="predicted",
                                           tolerance_reason=WINDOW_REASON,
-                                          explanation=None if abs(got - value) <= tolerance else _window_end_why(got, value))
+                                          explanation=None if abs(got - value) <= tolerance else _window_end_why(
+                                              got, value, local_step(omega, value)))
         q |= self._gap(ds, omega, found, thesis)
         q |= self._impacts_per_orbit(ds, found)
         q |= self._downward(ds)
@@ -354,7 +365,7 @@ class Fig514Config(Config):
     omega_min: float = pydantic.Field(79.0, gt=0)
     omega_max: float = pydantic.Field(86.0, gt=0)
     omega_step: float = pydantic.Field(0.02, gt=0)
-    panel_omegas: tuple[float, ...] = (75.51, 82.13, 83.73, 85.10)
+    panel_omegas: tuple[pydantic.PositiveFloat, ...] = pydantic.Field((75.51, 82.13, 83.73, 85.10), min_length=1)
     panel_periods: int = pydantic.Field(6, ge=1)
     panel_points_per_period: int = pydantic.Field(200, ge=8)
     phi0: float = 0.0
@@ -363,12 +374,16 @@ class Fig514Config(Config):
     n_ranges: int = pydantic.Field(2, ge=1)
     lead_in: int = pydantic.Field(10, ge=0)
 
-    @pydantic.field_validator("omega_max")
-    @classmethod
-    def _above_min(cls, value: float, info: pydantic.ValidationInfo) -> float:
-        if "omega_min" in info.data and not value > info.data["omega_min"]:
-            raise ValueError(f"a speed > omega_min = {info.data['omega_min']} [rad/s]")
-        return value
+    @pydantic.model_validator(mode="after")
+    def _above_min(self):
+        # after all fields, so that the field the user set is named (omega_min = 90 named omega_max)
+        self.require_order("omega_min", "omega_max", strict=True, unit="rad/s")
+        span = self.omega_max - self.omega_min
+        self.require(self.omega_step <= span, {
+            "omega_step": f"a step <= omega_max - omega_min = {span:g} [rad/s]",
+            "omega_max": f"a speed >= omega_min + omega_step = {self.omega_min + self.omega_step:g} [rad/s]",
+            "omega_min": f"a speed <= omega_max - omega_step = {self.omega_max - self.omega_step:g} [rad/s]"})
+        return self
 
 
 def thesis_label(omega: float) -> str:
