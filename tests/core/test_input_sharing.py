@@ -17,7 +17,7 @@ from rigdyn.core.closed_loop import Controller, closed_loop
 from rigdyn.core.system import Delay, Mode, Params, System, Variable
 from rigdyn.drillstring.control import SlidingModeParams, drill_loop, loop_initial_state
 from rigdyn.drillstring.presets import ACTUATOR_DELAY, ACTUATOR_FLOOR, fig_4_8_params, smc_case
-from rigdyn.integrate.assemble import shared_lag
+from rigdyn.integrate.assemble import shared_lag_index
 from rigdyn.integrate.ensemble import simulate_ensemble
 
 
@@ -30,9 +30,11 @@ def actuator_lags(t, x, z, p, out):
 def test_delayed_command_computed_once_per_time_point_gives_the_same_run():
     """Two W5 members over 40 s (stick-slip events, switch-on at 30 s, the delay acting from 30.4 s)."""
     loop = drill_loop(fig_4_8_params(), smc_case(1, floor=ACTUATOR_FLOOR), delay=ACTUATOR_DELAY)
-    assert not loop.inputs_read_state and loop.inputs_read_delays and shared_lag(loop) == ACTUATOR_DELAY
+    assert not loop.inputs_read_state and loop.inputs_read_delays
+    assert shared_lag_index(loop) == loop.params.index("actuator.delay")
+    assert loop.params.to_array()[shared_lag_index(loop)] == ACTUATOR_DELAY
     plain = dataclasses.replace(loop, inputs_read_state=True, lags=actuator_lags)
-    assert shared_lag(plain) == 0.0
+    assert shared_lag_index(plain) == -1
     rows = np.repeat(loop.params.to_array()[None, :], 2, axis=0)
     offset = len(loop.params.plant.to_array())
     rows[:, offset + SlidingModeParams.index("target_speed")] = [3.1, 5.0]

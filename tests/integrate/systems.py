@@ -99,20 +99,21 @@ def two_guards() -> System:
                   guards=(Guard("late", at_second, +1), Guard("early", at_first, +1)))
 
 
-@numba.njit
-def delay_rhs(t, x, u, p, dx):
-    dx[0] = u[0]
+@dataclass(frozen=True)
+class DelayParams(Params):
+    lag: float = 1.0  # tau in y'(t) = -y(t - tau) [s]
 
 
 @numba.njit
-def delay_inputs(t, x, xd, z, p, u):
-    u[0] = -xd[0]
+def delay_rhs(t, x, xd, u, p, dx):
+    dx[0] = -xd[0]
 
 
 def delay_equation() -> System:
-    """y'(t) = -y(t - 1), y = 1 for t <= 0."""
-    return System("delay", (Variable("y", "1"),), OscillatorParams(), (Mode("run", delay_rhs),),
-                  inputs=(Variable("feedback", "1/s"),), input_law=delay_inputs, delays=(Delay(0, lag=1.0),))
+    """y'(t) = -y(t - 1), y = 1 for t <= 0, as printed: the vector field reads y(t - lag), the lag a
+    parameter."""
+    return System("delay", (Variable("y", "1"),), DelayParams(), (Mode("run", delay_rhs),),
+                  delays=(Delay(0, lag="lag"),))
 
 
 def delay_solution(t: float) -> float:
@@ -127,13 +128,8 @@ class ExpDelayParams(Params):
 
 
 @numba.njit
-def exp_delay_rhs(t, x, u, p, dx):
-    dx[0] = p[0] * u[0]
-
-
-@numba.njit
-def exp_delay_inputs(t, x, xd, z, p, u):
-    u[0] = xd[0]
+def exp_delay_rhs(t, x, xd, u, p, dx):
+    dx[0] = p[0] * xd[0]
 
 
 @numba.njit
@@ -142,10 +138,10 @@ def exp_history(t, t0, x0, p, out):
 
 
 def exp_delay_equation() -> System:
-    """y'(t) = -e^-1 y(t - 1) with y = e^-t before 0: the solution is e^-t, smooth everywhere."""
+    """y'(t) = -e^-1 y(t - 1) with y = e^-t before 0: the solution is e^-t, smooth everywhere (the lag
+    given as a number)."""
     return System("exp_delay", (Variable("y", "1"),), ExpDelayParams(), (Mode("run", exp_delay_rhs),),
-                  inputs=(Variable("delayed", "1"),), input_law=exp_delay_inputs, delays=(Delay(0, lag=1.0),),
-                  history=exp_history)
+                  delays=(Delay(0, lag=1.0),), history=exp_history)
 
 
 @numba.njit

@@ -10,7 +10,7 @@ import pytest
 from rigdyn.errors import ConfigError
 from rigdyn.pendulum import presets
 from rigdyn.pendulum.control import (LAST_BOTTOM, LAST_TOP, LATEST_AT_TOP, OFF, Law, RotationControlParams,
-                                     rotation_command, rotation_lags)
+                                     controlled_pendulum, rotation_command, rotation_lags)
 from rigdyn.pendulum.model import (EFFORT, FORCING, OMEGA, THETA, HarmonicForcing, PendulumParams,
                                    forcing_profile, harmonic_forcing)
 from rigdyn.pendulum.orbits import find_rotating_orbit
@@ -160,6 +160,17 @@ def test_tdf_lag_is_the_current_forcing_period():
         assert out[0] == pytest.approx(TWO_PI / rate)
         rotation_lags(t, y, np.zeros(0), np.zeros(6), fixed, out)
         assert out[0] == 0.45
+
+
+def test_tdf_lag_is_read_at_run_time_never_compiled_in():
+    """The delayed angle's lag comes from the lags kernel (the forcing period or the fixed lag, both
+    values): loops for other forcings and fixed lags share one structure, hence one compilation."""
+    slow = HarmonicForcing(amplitude=0.01, frequency=2.5, hold=1.0, ramp_down=2.0, low_frequency=1.4, ramp_up=2.0)
+    a = controlled_pendulum(presets.rig(0.03), slow, presets.controller("tdf"))
+    b = controlled_pendulum(presets.rig(0.03), HarmonicForcing(frequency=1.2),
+                            presets.controller("tdf", lag="fixed", fixed_lag=0.45))
+    assert a.delays[0].lag is None and a.lags is not None and not a.inputs_read_delays
+    assert a.structure() == b.structure() and a.max_lag != b.max_lag
 
 
 def test_noise_is_seeded_and_bounded():

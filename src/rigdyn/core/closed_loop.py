@@ -5,7 +5,8 @@ Its arrays put the plant first and the controller after it::
 
     x = [plant states | controller states]
     z = [plant discrete | controller discrete | held command | actuator noise]
-    p = [plant params | controller params | floor, ceiling, actuator noise, resolution, sensor noise]
+    p = [plant params | controller params | floor, ceiling, actuator noise, resolution, sensor noise,
+         actuator delay]
 
 so the plant's own kernels (which index from 0) run unchanged on the composed arrays. A controller's
 kernels see only their own slices, with the signatures
@@ -16,7 +17,7 @@ kernels see only their own slices, with the signatures
                                                  and the controller's states
 ``derivative(t, y, xc, pc, dxc)``                the controller's continuous states
 ``condition(t, y, xc, zc, pc)``, ``reset(...)``  the controller's guards (switch-on, latches)
-``lags(t, y, xc, zc, pc, out)``                  lags [s] of the controller's delays
+``lags(t, y, xc, zc, pc, out)``                  lags [s] of the controller's varying delays
 ``draw(k, t, key, zc, pc)``                      at sample ``k``, before the command: refresh
                                                  random discrete states (disturbances) with
                                                  ``core.random.uniform(key, stream, k)``
@@ -24,7 +25,10 @@ kernels see only their own slices, with the signatures
 
 The actuator delays the command by ``delay`` seconds (the command is evaluated on the delayed
 state, at the delayed time, so a controller switched on at t0 acts from t0 + delay), clips it to
-[floor, ceiling] and adds noise; the sensor quantises the measured state and adds noise. A
+[floor, ceiling] and adds noise; the sensor quantises the measured state and adds noise. Whether the
+actuator delays at all is structure (an ``Actuator`` with ``delay > 0``); how long it delays is a
+parameter like the others (``"actuator.delay"``, read from ``p`` at run time), so every delay > 0
+runs on the same compiled loop and the members of an ensemble may differ in it. A
 controller with ``sample_period > 0`` is a zero-order hold: the command is computed every sample
 and held in between (noise is drawn at samples only, from the member's random key).
 
@@ -87,7 +91,8 @@ class Controller:
     guards : tuple of Guard
         Guards whose kernels take ``(t, y, xc, zc, pc)``; resets change ``xc`` and ``zc``.
     delays, lags, max_lag : tuple of Delay, Kernel or None, float
-        Delayed plant states the command reads through ``yd`` (index into the plant state).
+        Delayed plant states the command reads through ``yd`` (index into the plant state); a
+        named lag names a field of ``params``.
     sample_period : float
         > 0: the command is a zero-order hold updated every ``sample_period`` seconds.
     draw : Kernel or None
@@ -111,9 +116,17 @@ class Controller:
     initial: tuple[float, ...] = ()
 
 
+# The actuator's and the sensor's entries after the plant's and the controller's parameters.
+_LOOP_FIELDS = ("actuator.floor", "actuator.ceiling", "actuator.noise", "sensor.resolution", "sensor.noise",
+                "actuator.delay")
+
+
 @dataclass(frozen=True)
 class ClosedLoopParams(Params):
-    """The parameters of a closed loop: the plant's, the controller's, the actuator's, the sensor's."""
+    """The parameters of a closed loop: the plant's, the controller's, the actuator's, the sensor's.
+
+    Their names are dotted: ``plant.<field>``, ``controller.<field>``, ``actuator.delay``, ...
+    """
 
     plant: Params
     controller: Params
@@ -121,11 +134,23 @@ class ClosedLoopParams(Params):
     sensor: Sensor
 
     def to_array(self) -> np.ndarray:
-        # the actuator's delay shapes the compiled loop (its delays); its other settings and the
-        # sensor's are values, so an ensemble can vary them without compiling again
+        # all of them values, the actuator's delay included: an ensemble can vary them, and a sweep
+        # over them, without compiling again
         a, s = self.actuator, self.sensor
-        limits = [a.floor, a.ceiling, a.noise, s.resolution, s.noise]
+        limits = [a.floor, a.ceiling, a.noise, s.resolution, s.noise, a.delay]
         return np.concatenate([self.plant.to_array(), self.controller.to_array(), limits])
+
+    def index(self, name: str) -> int:  # type: ignore[override]  # the layout depends on the parts
+        """Position of the dotted name (``"actuator.delay"``, ``"controller.gain"``) in :meth:`to_array`."""
+        part, _, field = name.partition(".")
+        n_plant = len(self.plant.to_array())
+        if part == "plant":
+            return self.plant.index(field)
+        if part == "controller":
+            return n_plant + self.controller.index(field)
+        if name in _LOOP_FIELDS:
+            return n_plant + len(self.controller.to_array()) + _LOOP_FIELDS.index(name)
+        raise ConfigError("parameter", name, f"plant.<field>, controller.<field> or one of {', '.join(_LOOP_FIELDS)}")
 
     def as_dict(self) -> dict:
         return {f.name: getattr(self, f.name).as_dict() for f in dataclasses.fields(self)}
@@ -185,9 +210,9 @@ def inputs(t, x, xd, z, p, u):
         for i in range(n_u):
             u[i] = clip(z[zh + i] + z[zh + n_u + i], p)
         return
-    if delay > 0.0:  # the command as it was one delay ago: evaluated on the delayed state
+    if delayed_command:  # the command as it was one delay ago: evaluated on the delayed state
         xs = xd[n_cd:]
-        command(t - delay, xs[:n_p], xd[:n_cd], xs[n_p:], z[zc0:zc1], p[pc0:], u)
+        command(t - p[pa0 + 5], xs[:n_p], xd[:n_cd], xs[n_p:], z[zc0:zc1], p[pc0:], u)
     else:
         command(t, x[:n_p], xd[:n_cd], x[n_p:], z[zc0:zc1], p[pc0:], u)
     for i in range(n_u):
@@ -207,9 +232,8 @@ def sample(k, t, x, xd, z, p, key):
 
 @glue
 def lags(t, x, z, p, out):
+    # the controller's varying lags; the integrators fill in the constant ones (the actuator's) from p
     controller_lags(t, x[:n_p], x[n_p:], z[zc0:zc1], p[pc0:], out)
-    for i in range(n_cd, out.shape[0]):
-        out[i] = delay
 
 
 @counted
@@ -263,7 +287,7 @@ def closed_loop(plant: System, controller: Controller, actuator: Actuator = Actu
     constants = {
         "n_p": n_p, "n_u": n_u, "pc0": len(plant.params.to_array()), "zc0": zc0, "zc1": zc1, "zh": zc1,
         "pa0": len(plant.params.to_array()) + len(controller.params.to_array()),
-        "n_cd": len(controller.delays), "sampled": sampled, "delay": float(actuator.delay),
+        "n_cd": len(controller.delays), "sampled": sampled, "delayed_command": actuator.delay > 0,
     }
     kernels = {
         "uniform": uniform, "command": controller.command, "derivative": controller.derivative or no_derivative,
@@ -287,9 +311,10 @@ def closed_loop(plant: System, controller: Controller, actuator: Actuator = Actu
         dataclasses.replace(g, condition=getattr(module, f"condition{k}"), active_in=None, target=None,
                             reset=getattr(module, f"reset{k}") if g.reset is not None else None)
         for k, g in enumerate(controller.guards))
-    delays = tuple(Delay(d.state, d.lag, d.name) for d in controller.delays)
+    delays = tuple(Delay(d.state, f"controller.{d.lag}" if isinstance(d.lag, str) else d.lag, d.name)
+                   for d in controller.delays)
     if actuator.delay > 0:
-        delays += tuple(Delay(i, actuator.delay, f"actuator:{i}") for i in range(n_x))
+        delays += tuple(Delay(i, "actuator.delay", f"actuator:{i}") for i in range(n_x))
     held = tuple(Variable(f"command_{v.name}", v.unit, f"held command: {v.long_name or v.name}") for v in plant.inputs)
     noise = tuple(Variable(f"actuator_noise_{v.name}", v.unit, "actuator noise") for v in plant.inputs)
     return System(
@@ -305,7 +330,7 @@ def closed_loop(plant: System, controller: Controller, actuator: Actuator = Actu
         sample_period=controller.sample_period,
         delays=delays,
         lags=module.lags if any(d.lag is None for d in controller.delays) else None,
-        max_lag=max(controller.max_lag, actuator.delay, *(d.lag or 0.0 for d in controller.delays)),
+        max_lag=controller.max_lag,  # constant lags, the actuator's included, count at run time
         history=module.history if plant.history is not None else None,
         # a delayed command reads the loop state only through its delayed copies, a held one only
         # through the discrete state: the engine computes either once per time point

@@ -8,14 +8,21 @@ delayed states (all 1-D float64 arrays):
 
 ==========================  =====================================================================
 ``rhs(t, x, u, p, dx)``     a mode's vector field: writes dx/dt into ``dx``
+``rhs(t, x, xd, u, p, dx)`` the same, reading the delayed states ``xd`` (a delay differential
+                            equation written as printed; chosen by the kernel's six arguments)
 ``condition(t, x, u, z, p)`` a guard's value; the guard fires where it crosses zero
 ``reset(t, x, u, z, p)``    a guard's jump: modifies ``x`` and ``z`` in place
 ``inputs(t, x, xd, z, p, u)`` computes the plant inputs ``u`` (controller, actuator, forcing)
 ``sample(k, t, x, xd, z, p, key)`` discrete update at ``t = t0 + k * sample_period`` (zero-order
                             hold, noise); ``key`` is the member's random key (see ``core.random``)
-``lags(t, x, z, p, out)``   the current lag [s] of each delayed state
+``lags(t, x, z, p, out)``   the current lag [s] of each delay whose lag varies (``Delay.lag`` None)
 ``history(t, t0, x0, p, out)`` the state before ``t0`` (default: ``x0``)
 ==========================  =====================================================================
+
+Lags are data: a constant lag names a field of the system's parameters (``Delay(0, lag="tau")``)
+and is read from ``p`` at run time, so a new lag value (a sweep over the delay, members with
+different delays in one ensemble) runs on the same compiled code. The integrators take the history
+length and the breaking points t0 + k lag from the values at each run.
 
 A mode switch is a declared :class:`Guard` with a crossing direction and a reset, never an ``if``
 hidden inside a right-hand side.
@@ -29,6 +36,7 @@ declares ``numba.njit(_nrt=True)``.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -106,10 +114,30 @@ class Variable:
 
 @dataclass(frozen=True)
 class Mode:
-    """A mode of a hybrid system: a name and its vector field ``rhs(t, x, u, p, dx)``."""
+    """A mode of a hybrid system: a name and its vector field.
+
+    The vector field is ``rhs(t, x, u, p, dx)``, or ``rhs(t, x, xd, u, p, dx)`` to read the delayed
+    states ``xd`` (one per ``System.delays``, in their order): the kernel's number of arguments says
+    which. x'(t) = a x(t) + b x(t - tau) is then ``dx[0] = p[0] * x[0] + p[1] * xd[0]``.
+    """
 
     name: str
     rhs: Kernel
+
+    def __post_init__(self) -> None:
+        if _arguments(self.rhs) not in (5, 6):
+            raise ConfigError(f"mode {self.name!r}.rhs", f"a kernel of {_arguments(self.rhs)} arguments",
+                              "rhs(t, x, u, p, dx) or rhs(t, x, xd, u, p, dx)")
+
+    @property
+    def reads_delays(self) -> bool:
+        """Whether the vector field reads the delayed states (``rhs(t, x, xd, u, p, dx)``)."""
+        return _arguments(self.rhs) == 6
+
+
+def _arguments(fn: Kernel) -> int | None:
+    code = getattr(getattr(fn, "py_func", fn), "__code__", None)
+    return None if code is None else code.co_argcount
 
 
 @dataclass(frozen=True)
@@ -161,13 +189,16 @@ class Guard:
 class Delay:
     """A delayed copy of state ``state`` (index into x).
 
-    ``lag`` [s] is a constant lag; None means the lag varies and comes from ``System.lags``.
-    Constant lags also give the integrators their breaking points (t0 + k lag), where the
-    solution's derivatives jump.
+    ``lag`` is where the constant lag [s] comes from: the name of a field of the system's
+    parameters (``"tau"``; ``Params.index`` resolves it), read from ``p`` at run time; or a number,
+    which the integrators append to ``p`` and read in the same way. Neither is compiled in: systems
+    that differ only in their lag values share their compiled integrators. None means the lag varies
+    and comes from ``System.lags``. Constant lags also give the integrators their breaking points
+    (t0 + k lag), where the solution's derivatives jump.
     """
 
     state: int
-    lag: float | None = None
+    lag: str | float | None = None
     name: str = ""
 
 
@@ -196,17 +227,18 @@ class System:
     sample_period : float
         Period [s] of ``sample`` (0: never called).
     delays : tuple of Delay
-        Delayed states read by ``input_law`` and ``sample`` through ``xd``.
+        Delayed states read by ``input_law``, ``sample`` and the modes that take ``xd``.
     max_lag : float
-        Largest lag [s] any delay can take; history older than this is discarded (set from
-        the constant lags when all are constant).
+        Largest lag [s] a varying lag (from ``lags``) can take. The integrators keep the history of
+        the larger of this and the constant lags' values in each run, and discard older history.
     inputs_read_state : bool
         False when ``input_law`` reads ``x`` at most through ``xd`` (an actuator delay, a held
         command): the inputs are then the same at every stage of one time, and the fixed-step
         engine computes them once per time point.
     inputs_read_delays : bool
         False when ``input_law`` ignores ``xd`` (a zero-order hold whose ``sample`` alone reads
-        the delayed states): the fixed-step engine then looks the delays up only for ``sample``.
+        the delayed states): the fixed-step engine then looks the delays up only for ``sample``
+        (and for the modes that read ``xd``).
     """
 
     name: str
@@ -238,10 +270,12 @@ class System:
         if self.delays and not constant and (self.lags is None or self.max_lag <= 0):
             raise ConfigError(f"{self.name}.lags", self.lags, "a lags kernel and max_lag > 0 for variable lags")
         for d in self.delays:
-            if d.lag is not None and d.lag <= 0:
-                raise ConfigError(f"delay {d.name or d.state}.lag", d.lag, "a number > 0")
-        if self.delays and constant and self.max_lag <= 0:
-            object.__setattr__(self, "max_lag", max(d.lag for d in self.delays))
+            if d.lag is not None and not isinstance(d.lag, str) and not (math.isfinite(d.lag) and d.lag > 0):
+                raise ConfigError(f"delay {d.name or d.state}.lag", d.lag, "a parameter name or a number > 0 [s]")
+        self.lag_positions()  # an unknown parameter name fails here
+        for m in self.modes:
+            if m.reads_delays and not self.delays:
+                raise ConfigError(f"mode {m.name!r}.rhs", "a kernel that reads xd", "a System with delays")
         if self.sample is not None and self.sample_period <= 0:
             raise ConfigError(f"{self.name}.sample_period", self.sample_period, "a number > 0")
 
@@ -266,11 +300,39 @@ class System:
         """The same system with other parameter values (compiled kernels are shared)."""
         return dataclasses.replace(self, params=params)
 
+    def lag_positions(self) -> tuple[int, ...]:
+        """Where each delay's constant lag lies in the parameter array the integrators run with:
+        the named field's index, a slot after the parameters for a number (see :meth:`run_params`),
+        or -1 for a lag from the ``lags`` kernel."""
+        slot = len(self.params.to_array())
+        out = []
+        for d in self.delays:
+            if isinstance(d.lag, str):
+                out.append(self.params.index(d.lag))
+            elif d.lag is None:
+                out.append(-1)
+            else:
+                out.append(slot)
+                slot += 1
+        return tuple(out)
+
+    def run_params(self, rows: np.ndarray) -> np.ndarray:
+        """Parameter rows (``params.to_array()`` layout, one per member) as the integrators read
+        them: with the lags given as numbers appended, in the slots of :meth:`lag_positions`."""
+        numbers = [float(d.lag) for d in self.delays if d.lag is not None and not isinstance(d.lag, str)]
+        if not numbers:
+            return rows
+        return np.ascontiguousarray(np.hstack([rows, np.tile(numbers, (rows.shape[0], 1))]))
+
     def structure(self) -> tuple:
         """What compiled code depends on: the kernels, guards, delays and sizes, not the values.
 
-        Systems with the same structure share their compiled integrators."""
+        A delay enters by its state and where its lag is read (a parameter's name and index, a slot,
+        or the lags kernel), never by the lag's value. Systems with the same structure share their
+        compiled integrators."""
         guards = tuple((g.condition, g.direction, g.reset, g.active_in, g.target, g.terminal) for g in self.guards)
+        delays = tuple((d.state, d.lag if isinstance(d.lag, str) else None, i)
+                       for d, i in zip(self.delays, self.lag_positions()))
         return (tuple(m.rhs for m in self.modes), self.mode_names, guards, len(self.inputs), len(self.discrete),
-                self.input_law, self.sample, self.delays, self.lags, self.history, self.inputs_read_state,
+                self.input_law, self.sample, delays, self.lags, self.history, self.inputs_read_state,
                 self.inputs_read_delays)

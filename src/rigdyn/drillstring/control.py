@@ -9,10 +9,10 @@ x1 = w_t [rad/s], x2 = theta_t - theta_b [rad], x3 = w_b [rad/s]) and shares the
   (closed_loop evaluates the command at t - d on the delayed states).
 * **Restart at switch-on.** A timed guard (t minus the next switching time; the discrete state counts
   the switchings) resets the internal states at every switch-on; while off they are frozen.
-* **Actuator.** The delay is the core's :class:`~rigdyn.core.closed_loop.Actuator`; the floor and the
-  ceiling of the motor torque are parameters clipped in the command (the same thing, since the core
-  clips the delayed command too, but a parameter does not compile the integrators anew for every
-  value).
+* **Actuator.** The delay is the core's :class:`~rigdyn.core.closed_loop.Actuator`, a parameter of
+  the loop (``"actuator.delay"``) like the floor and the ceiling of the motor torque, which are
+  clipped in the command (the same thing, since the core clips the delayed command too): no value of
+  any of them compiles the integrators anew.
 
 Sliding mode (Eqs 4.22-4.27; the thesis' c_rt is c_t, I1 = int_t0^t (x1 - w_d),
 I2 = int_t0^t (x1 - x3) = x2 - x2(t0))::
@@ -28,8 +28,9 @@ Torque feedback ("soft torque" style): the string torque T_s = k^ x2 + c^ (x1 - 
 filtered (time constant tau), lowers the speed set-point so that the top yields to torque surges:
 e = w_d - x1 - g_T (T_s - F), F' = (T_s - F) / tau, T = T_0 + k_p e + k_i I, I' = e.
 
-The three laws share one compiled controller (the law is a code in the parameter array), so every
-controller with the same actuator delay runs on the same compiled integrators.
+The three laws share one compiled controller (the law is a code in the parameter array), and the
+actuator delay is a parameter value, so every controller with any delay > 0 runs on the same compiled
+integrators (and every one without a delay on another).
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ from typing import ClassVar
 import numba
 import numpy as np
 
-from rigdyn.core.closed_loop import Actuator, Controller, closed_loop
+from rigdyn.core.closed_loop import Actuator, ClosedLoopParams, Controller, closed_loop
 from rigdyn.core.system import Guard, Params, System, Variable
 from rigdyn.drillstring.models import TwoDofParams, two_dof
 from rigdyn.errors import ConfigError
@@ -293,9 +294,9 @@ def top_drive_controller() -> Controller:
 
 
 @functools.cache
-def _loop_structure(delay: float) -> System:
-    # closed_loop compiles the actuator delay into new kernels: build each delay once per process
-    return closed_loop(two_dof(), top_drive_controller(), Actuator(delay=delay))
+def _loop_structure(delayed: bool) -> System:
+    # whether the actuator delays is structure, how long it delays a parameter value: two loops in all
+    return closed_loop(two_dof(), top_drive_controller(), Actuator(delay=1.0 if delayed else 0.0))
 
 
 def drill_loop(plant: TwoDofParams, controller: TopDriveParams, *, delay: float = 0.0) -> System:
@@ -314,8 +315,8 @@ def drill_loop(plant: TwoDofParams, controller: TopDriveParams, *, delay: float 
     -------
     System
         States (top_speed, twist, bit_speed, controller_state_1..7); modes stick, slip; discrete
-        state: the switching count. Every controller with the same delay shares the compiled
-        integrators.
+        state: the switching count; the delay is its parameter ``"actuator.delay"``. Every
+        controller with any delay > 0 shares the compiled integrators.
     """
     if not isinstance(plant, TwoDofParams):
         raise ConfigError("plant", type(plant).__name__, "TwoDofParams")
@@ -324,9 +325,8 @@ def drill_loop(plant: TwoDofParams, controller: TopDriveParams, *, delay: float 
                           "SlidingModeParams, PISpeedParams or SoftTorqueParams")
     if not (math.isfinite(delay) and delay >= 0):
         raise ConfigError("delay", delay, "a finite delay >= 0 [s]")
-    loop = _loop_structure(float(delay))
-    params = loop.params
-    return loop.with_params(type(params)(plant, controller, params.actuator, params.sensor))
+    loop = _loop_structure(delay > 0)
+    return loop.with_params(ClosedLoopParams(plant, controller, Actuator(delay=float(delay)), loop.params.sensor))
 
 
 def loop_initial_state(loop: System, plant_state=(0.0, 0.0, 0.0)) -> np.ndarray:

@@ -9,15 +9,23 @@ caches the machine code on disk.
 
 Dispatch signatures (one member, 1-D arrays):
 
-* ``rhs(t, x, u, p, mode, dx)``: the mode's vector field for given inputs ``u``.
+* ``rhs(t, x, xd, u, p, mode, dx)``: the mode's vector field for given inputs ``u`` (and delayed
+  states ``xd``, passed to the modes that read them).
 * ``guard_conditions(t, x, u, z, p, mode, g)``: every guard for given inputs; NaN where inactive.
 * ``field(t, x, xd, z, p, mode, u, dx)``: inputs into ``u``, then ``rhs``.
 * ``guard_values(t, x, xd, z, p, mode, u, g)``: inputs into ``u``, then ``guard_conditions``.
 * ``jump(k, t, x, u, z, p, mode) -> int``: guard ``k``'s reset, returning the new mode.
+* ``lags(t, x, z, p, out)``: the system's ``lags`` kernel for the varying lags, then every
+  constant lag read from ``p`` at its position (``System.lag_positions``).
 
-Constants besides the sizes: ``shared_lag`` (the one constant lag [s] of every delay, or 0.0 when the
-lags differ or vary: the fixed-step engine then locates each delay on its own), ``inputs_read_state``
-and ``inputs_read_delays`` (see :class:`~rigdyn.core.system.System`).
+Lags are values: the integrators run with :meth:`System.run_params` rows (the parameters, then the
+lags given as numbers) and take the history length and the breaking points from the lag values of
+each run (:func:`lag_values`, :func:`history_span`).
+
+Constants besides the sizes: ``shared_lag_index`` (the position in ``p`` of the one constant lag
+that every delay reads, or -1 when the lags differ or vary: the fixed-step engine then locates each
+delay on its own), ``rhs_reads_delays`` (some mode reads ``xd``), ``inputs_read_state`` and
+``inputs_read_delays`` (see :class:`~rigdyn.core.system.System`).
 """
 
 from __future__ import annotations
@@ -30,6 +38,7 @@ import numpy as np
 
 from rigdyn.core.codegen import compile_module
 from rigdyn.core.system import System, constant_history, no_inputs, no_lags, no_sample
+from rigdyn.errors import ConfigError
 
 
 # Decorators of the generated integrator modules (see the cost model in templates/fixed_step.py):
@@ -43,11 +52,12 @@ glue = numba.njit(nogil=True, error_model="numpy", _nrt=False, inline="always")
 
 
 def dispatch_source(system: System) -> tuple[str, dict, dict]:
-    """Source of the dispatch functions of the module docstring (and ``lags`` for constant lags),
-    with the kernels and constants it needs."""
+    """Source of the dispatch functions of the module docstring, with the kernels and constants it
+    needs."""
     modes = system.mode_names
+    positions = system.lag_positions()
     kernels: dict = {"inputs": system.input_law or no_inputs, "sample": system.sample or no_sample,
-                     "history": system.history or constant_history}
+                     "history": system.history or constant_history, "system_lags": system.lags or no_lags}
     constants: dict = {
         "n_states": system.n_states,
         "directions": np.array([g.direction for g in system.guards], dtype=np.int64),
@@ -57,14 +67,16 @@ def dispatch_source(system: System) -> tuple[str, dict, dict]:
         "n_inputs": max(len(system.inputs), 1),
         "delay_states": np.array([d.state for d in system.delays], dtype=np.int64),
         "has_sample": system.sample is not None,
-        "shared_lag": shared_lag(system),
+        "shared_lag_index": shared_lag_index(system),
+        "rhs_reads_delays": any(m.reads_delays for m in system.modes),
         "inputs_read_state": system.inputs_read_state,
         "inputs_read_delays": system.inputs_read_delays,
     }
-    lines = LEAN.splitlines() + ["", "", "@glue", "def rhs(t, x, u, p, mode, dx):"]
+    lines = LEAN.splitlines() + ["", "", "@glue", "def rhs(t, x, xd, u, p, mode, dx):"]
     for i, m in enumerate(system.modes):
         kernels[f"rhs{i}"] = m.rhs
-        lines += [f"    {'if' if i == 0 else 'elif'} mode == {i}:", f"        rhs{i}(t, x, u, p, dx)"]
+        call = f"rhs{i}(t, x, xd, u, p, dx)" if m.reads_delays else f"rhs{i}(t, x, u, p, dx)"
+        lines += [f"    {'if' if i == 0 else 'elif'} mode == {i}:", f"        {call}"]
     lines += ["", "", "@glue", "def guard_conditions(t, x, u, z, p, mode, g):"]
     jump = ["", "", "@inline", "def jump(k, t, x, u, z, p, mode):"]
     for k, g in enumerate(system.guards):
@@ -83,18 +95,13 @@ def dispatch_source(system: System) -> tuple[str, dict, dict]:
         jump.append(f"        return {modes.index(g.target) if g.target else 'mode'}")
     lines.append("    return")
     lines += ["", "", "@lean", "def field(t, x, xd, z, p, mode, u, dx):", "    inputs(t, x, xd, z, p, u)",
-              "    rhs(t, x, u, p, mode, dx)"]
+              "    rhs(t, x, xd, u, p, mode, dx)"]
     lines += ["", "", "@lean", "def guard_values(t, x, xd, z, p, mode, u, g):", "    inputs(t, x, xd, z, p, u)",
               "    guard_conditions(t, x, u, z, p, mode, g)"]
     jump.append("    return mode")
-    lags = ["", ""]
-    if system.lags is not None:
-        kernels["lags"] = system.lags
-    elif system.delays:
-        lags += ["@glue", "def lags(t, x, z, p, out):"]
-        lags += [f"    out[{i}] = {float(d.lag)!r}" for i, d in enumerate(system.delays)]
-    else:
-        kernels["lags"] = no_lags
+    # the constant lags are values read from p: a new value runs on the same code
+    lags = ["", "", "@glue", "def lags(t, x, z, p, out):", "    system_lags(t, x, z, p, out)"]
+    lags += [f"    out[{i}] = p[{j}]" for i, j in enumerate(positions) if j >= 0]
     return "\n".join(lines + jump + lags) + "\n", kernels, constants
 
 
@@ -116,14 +123,34 @@ def compiled(system: System, kind: str) -> types.ModuleType:
     return _MODULES[key]
 
 
-def shared_lag(system: System) -> float:
-    """The lag [s] every delay shares when all are one constant (an actuator delay), else 0.0."""
-    lags = {d.lag for d in system.delays}
-    if system.lags is not None or len(lags) != 1 or None in lags:
-        return 0.0
-    return float(lags.pop())
+def shared_lag_index(system: System) -> int:
+    """The position in ``p`` of the one constant lag every delay reads (an actuator delay: the same
+    parameter), else -1. Decided by structure; the lag's value is read at run time."""
+    positions = set(system.lag_positions())
+    if system.lags is not None or len(positions) != 1 or -1 in positions:
+        return -1
+    return positions.pop()
 
 
-def constant_lags(system: System) -> np.ndarray:
-    """The lags [s] known in advance (the integrators step onto their breaking points)."""
-    return np.array([d.lag for d in system.delays if d.lag is not None], dtype=np.float64)
+def lag_values(system: System, rows: np.ndarray) -> np.ndarray:
+    """The constant lags [s] of each run, shape (runs, constant delays), from ``run_params`` rows.
+
+    Raises
+    ------
+    ConfigError
+        For a lag that is not a finite number > 0.
+    """
+    delays = [(d, j) for d, j in zip(system.delays, system.lag_positions()) if j >= 0]
+    values = rows[:, [j for _, j in delays]]
+    for k, (d, _) in enumerate(delays):
+        bad = ~(np.isfinite(values[:, k]) & (values[:, k] > 0))
+        if np.any(bad):
+            field = d.lag if isinstance(d.lag, str) else f"delay {d.name or d.state}.lag"
+            raise ConfigError(field, float(values[bad, k][0]), "a lag > 0 [s]")
+    return values
+
+
+def history_span(system: System, lags: np.ndarray) -> float:
+    """How far back [s] the integrators keep the history: the declared bound of the varying lags or
+    the longest constant lag of the runs, whichever is larger."""
+    return max(float(system.max_lag), float(lags.max()) if lags.size else 0.0)

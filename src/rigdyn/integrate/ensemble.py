@@ -14,7 +14,7 @@ import numpy as np
 from rigdyn.core.random import member_keys
 from rigdyn.core.system import System
 from rigdyn.errors import ConfigError, Status
-from rigdyn.integrate.assemble import compiled
+from rigdyn.integrate.assemble import compiled, history_span, lag_values
 from rigdyn.integrate.solution import EnsembleResult
 
 
@@ -100,6 +100,8 @@ def simulate_ensemble(
         if sample_every < 1 or abs(sample_every * dt - system.sample_period) > 1e-9 * system.sample_period:
             raise ConfigError("dt", dt, f"a whole fraction of the sample period {system.sample_period} s")
     P = _as_rows("params", system.params.to_array() if params is None else params, n, len(system.params.to_array()))
+    run_P = system.run_params(P)  # with the lags given as numbers; a lag is a value of each member
+    lags = lag_values(system, run_P)
     nz = len(system.discrete)
     Z = np.zeros((n, nz)) if z0 is None else _as_rows("z0", z0, n, nz).copy()
     if Z.shape[0] == 1 and n > 1:
@@ -116,8 +118,8 @@ def simulate_ensemble(
     numba.set_num_threads(workers or previous)
     try:
         keys = member_keys(seed, n if member_index is None else np.asarray(member_index, dtype=np.int64))
-        run(X, Z, M, P, keys, t0, dt, n_steps, int(save_every), sample_every,
-            system.max_lag, float(max_event_rate), int(chunk_size), out_x, out_mode, status, n_events)
+        run(X, Z, M, run_P, keys, t0, dt, n_steps, int(save_every), sample_every,
+            history_span(system, lags), float(max_event_rate), int(chunk_size), out_x, out_mode, status, n_events)
     finally:
         numba.set_num_threads(previous)
     return EnsembleResult(

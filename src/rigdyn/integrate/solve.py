@@ -7,7 +7,7 @@ import numpy as np
 from rigdyn.core.random import member_keys
 from rigdyn.core.system import System
 from rigdyn.errors import ConfigError, Status
-from rigdyn.integrate.assemble import compiled, constant_lags
+from rigdyn.integrate.assemble import compiled, history_span, lag_values
 from rigdyn.integrate.solution import Solution
 
 BREAKING_POINT_ORDER = 6  # beyond this many lags a derivative jump is smoothed past the method's order
@@ -88,7 +88,10 @@ def solve(
     save = np.linspace(t0, t1, 1001) if save_at is None else np.asarray(save_at, dtype=np.float64).ravel()
     if save.size and (np.any(np.diff(save) < 0) or save[0] < t0 or save[-1] > t1):
         raise ConfigError("save_at", f"times from {save.min()} to {save.max()}", f"increasing times within [{t0}, {t1}]")
-    breaks = [t0 + k * lag for lag in constant_lags(system) for k in range(1, BREAKING_POINT_ORDER + 1)]
+    p = system.run_params(system.params.to_array()[None, :])
+    lags = lag_values(system, p)
+    # the breaking points of this run's constant lags, where the solution's derivatives jump
+    breaks = [t0 + k * lag for lag in np.unique(lags) for k in range(1, BREAKING_POINT_ORDER + 1)]
     stops = np.unique([s for s in [*breaks, *map(float, tstops)] if t0 < s < t1])
     nz = len(system.discrete)
     z = np.zeros(nz) if z0 is None else np.array(z0, dtype=np.float64).ravel()
@@ -102,8 +105,8 @@ def solve(
     ev_t, ev_k, ev_m = np.empty(max_events), np.empty(max_events, np.int64), np.empty(max_events, np.int64)
     ev_xb, ev_xa = np.empty((max_events, nx)), np.empty((max_events, nx))
     status, n_saved, n_ev, n_steps, n_rej, n_rhs, _ = compiled(system, "adaptive").solve(
-        x, z, mode, system.params.to_array(), key, t0, t1, rtol, atol, float(first_step),
-        float(max_step), event_tol, save, stops, float(system.sample_period), float(system.max_lag),
+        x, z, mode, p[0], key, t0, t1, rtol, atol, float(first_step),
+        float(max_step), event_tol, save, stops, float(system.sample_period), history_span(system, lags),
         int(max_steps), float(max_event_rate), out_x, out_mode, ev_t, ev_k, ev_xb, ev_xa, ev_m)
     n_log = min(n_ev, max_events)
     return Solution(

@@ -20,12 +20,13 @@ time in its direction: a Zeno accumulation (a ball coming to rest) that the nudg
 and the run ends with ``EVENT_CAP`` at the last resolved event instead of passing through the guard.
 
 Delays read a history of accepted steps (their dense-output polynomials); steps land on the
-breaking points t0 + k lag of constant lags, where the solution's derivatives jump, and on the
-sample instants of the system's discrete update.
+breaking points t0 + k lag of constant lags (``tstops``, from the run's lag values, which the
+compiled code reads from ``p``), where the solution's derivatives jump, and on the sample instants
+of the system's discrete update. The history reaches ``max_lag`` back, also from the run's values.
 """
 
 # A template: rigdyn.integrate.assemble prepends, for one system, the dispatch functions (field,
-# guard_values, jump), the system's kernels (sample, lags, history) and constants (directions,
+# guard_values, jump, lags), the system's kernels (sample, history) and constants (directions,
 # terminal, n_guards, n_delays, n_inputs, delay_states, has_sample); rigdyn.core.codegen binds
 # the decorators jit, inline and parallel and compiles the file once per system structure. The
 # per-stage helpers are @glue (assemble.LEAN): inlined by numba, so a stage passes no arrays in a call.

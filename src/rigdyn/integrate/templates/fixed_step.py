@@ -20,16 +20,21 @@ Work that gives nothing new is skipped, without changing what is computed:
   mid-step stages, and the end-of-step inputs serve the guards there and the next step's first stage
   (the end time t_a + (t_b - t_a) may differ from t_b in the last bit);
 * where the inputs ignore the delayed states (``inputs_read_delays`` False), the delays are looked up
-  only for ``sample``;
-* delays that share one constant lag (``shared_lag``) are located on the ring once for all.
+  only for ``sample`` (and for the vector field of modes that read them, ``rhs_reads_delays``);
+* delays that all read one constant lag, the same parameter (``shared_lag_index``), are located on
+  the ring once for all.
+
+Constant lags are values read from ``p`` (see ``rigdyn.integrate.assemble``), so a new lag runs on
+the same compiled code; the ring holds ``max_lag`` seconds, computed from the values of each run.
 
 ``run_ensemble`` runs ``member`` over chunks of members in parallel.
 """
 
 # A template: rigdyn.integrate.assemble prepends, for one system, the dispatch functions (rhs,
-# guard_conditions, jump), the system's kernels (inputs, sample, lags, history), constants
+# guard_conditions, jump, lags), the system's kernels (inputs, sample, history), constants
 # (n_states, directions, terminal, n_guards, n_delays, n_inputs, delay_states, has_sample,
-# shared_lag, inputs_read_state, inputs_read_delays) and the decorators lean and glue;
+# shared_lag_index, rhs_reads_delays, inputs_read_state, inputs_read_delays) and the decorators
+# lean and glue;
 # rigdyn.core.codegen binds the decorators jit, inline and parallel and compiles the file once per
 # system structure.
 #
@@ -149,8 +154,8 @@ def delayed_each(t, y, z, p, t0, h, x0, w, newest):
 
 @glue
 def delayed_shared_lag(t, y, z, p, t0, h, x0, w, newest):
-    """delayed_each() when every delay has the one constant lag shared_lag."""
-    return delayed_shared(t - shared_lag, t0, h, x0, p, w, newest)
+    """delayed_each() when every delay reads the one constant lag p[shared_lag_index]."""
+    return delayed_shared(t - p[shared_lag_index], t0, h, x0, p, w, newest)
 
 
 @glue
@@ -159,7 +164,7 @@ def no_delays(t, y, z, p, t0, h, x0, w, newest):
 
 
 # the lookup this system needs, chosen here so that numba compiles only that one
-delayed = no_delays if n_delays == 0 else delayed_shared_lag if shared_lag > 0.0 else delayed_each
+delayed = no_delays if n_delays == 0 else delayed_shared_lag if shared_lag_index >= 0 else delayed_each
 
 
 @glue
@@ -172,9 +177,11 @@ def input_values(t, y, z, p, t0, h, x0, w, newest, u):
 
 @glue
 def deriv(t, y, z, p, mode, t0, h, x0, w, newest, u, out):
-    """The vector field at (t, y) into out, the inputs into u; False as for delayed()."""
-    ok = input_values(t, y, z, p, t0, h, x0, w, newest, u)
-    rhs(t, y, u, p, mode, out)
+    """The vector field at (t, y) into out, the inputs into u (the delayed states into w.xd, where
+    the inputs or the vector field read them); False as for delayed()."""
+    ok = delayed(t, y, z, p, t0, h, x0, w, newest) if inputs_read_delays or rhs_reads_delays else True
+    inputs(t, y, w.xd, z, p, u)
+    rhs(t, y, w.xd, u, p, mode, out)
     return ok
 
 
@@ -196,8 +203,8 @@ def rk4(t, y, dt, z, p, mode, t0, h, x0, w, newest, out):
         for i in range(nx):
             w.tmp[i] = y[i] + c * dt * w.k[s - 1, i]
         u = w.u_end if s == 3 else w.u_mid
-        if s == 2 and not inputs_read_state:  # the inputs at t + dt/2 are those of stage 1
-            rhs(t + c * dt, w.tmp, u, p, mode, w.k[s])
+        if s == 2 and not inputs_read_state:  # the inputs (and delays) at t + dt/2 are those of stage 1
+            rhs(t + c * dt, w.tmp, w.xd, u, p, mode, w.k[s])
         else:
             ok &= deriv(t + c * dt, w.tmp, z, p, mode, t0, h, x0, w, newest, u, w.k[s])
     for i in range(nx):
@@ -388,8 +395,8 @@ def integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_
             ok = delayed(t, x, z, p, t0, h, x0, w, n)
             sample(n // sample_every, t, x, w.xd, z, p, key)
         if n > 0 and not inputs_read_state and not sampling:
-            copy(w.u_end, w.u)  # the inputs at t are the last step's end inputs
-            rhs(t, x, w.u, p, mode, w.k[0])
+            copy(w.u_end, w.u)  # the inputs (and w.xd) at t are the last step's end values
+            rhs(t, x, w.xd, w.u, p, mode, w.k[0])
         else:
             ok &= deriv(t, x, z, p, mode, t0, h, x0, w, n, w.u, w.k[0])
         for i in range(nx):
