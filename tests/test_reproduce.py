@@ -98,7 +98,8 @@ def _perturbations(values: np.ndarray) -> list[np.ndarray]:
             later = values.copy()
             index = (slice(None),) * axis + (slice(n // 2, None),)
             later[index] = later[index] * 10 + scale
-            out += [later, np.flip(values, axis), np.roll(values, n // 2, axis)]
+            ordered = np.sort(values, axis=axis)  # ordered along the axis, both ways
+            out += [later, np.flip(values, axis), np.roll(values, n // 2, axis), ordered, np.flip(ordered, axis)]
         if 2 <= n <= 12:  # a dimension of labelled cases (runs, variants): the first one swapped with each
             for k in range(1, n):
                 swapped = values.copy()
