@@ -5,6 +5,11 @@ line option) becomes one :class:`~rigdyn.errors.ConfigError` whose message names
 value given and what is allowed::
 
     solver.rtol: got -1.0; allowed: a number > 0
+
+Values keep their TOML type: ``true`` is not a number, ``1`` or ``"yes"`` is not a boolean and
+``"2.5"`` is not a number. TOML has no null, so the string ``"none"`` stands for ``None`` wherever a
+field (or an item of one) may be ``None``. A rule between fields (a window's start before its end)
+names, of the fields it relates, the one the user set.
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ from pydantic.fields import FieldInfo
 
 from rigdyn.errors import ConfigError
 
-__all__ = ["MISSING", "Config", "config_error", "load_toml"]
+__all__ = ["MISSING", "NONE", "Config", "FieldError", "config_error", "distinct", "load_toml"]
 
 
 class _Missing:
@@ -35,6 +40,33 @@ class _Missing:
 MISSING = _Missing()
 """The value a :class:`ConfigError` shows for a required field that was not given (``got nothing``)."""
 
+NONE = "none"
+"""How a TOML file writes ``None`` (TOML has no null) for a field that may be ``None``."""
+
+
+class FieldError(ValueError):
+    """Raised by a validator to name the field at fault, its value and what is allowed.
+
+    A plain ``ValueError`` from a model validator names the whole model; this one names ``field``,
+    a location relative to where the validator sits: a field name (``"window_s"``) or a path
+    (``("windows_s", 1)``) for a model validator, an item index path (``(1,)``) or ``()`` for a
+    field validator.
+
+    Parameters
+    ----------
+    field : str or tuple of str and int
+        Location of the bad value below the validated model or field.
+    value : object
+        The value at fault.
+    allowed : str
+        What would have been accepted.
+    """
+
+    def __init__(self, field: str | tuple[str | int, ...], value: object, allowed: str):
+        self.path: tuple[str | int, ...] = (field,) if isinstance(field, str) else tuple(field)
+        self.value, self.allowed = value, allowed
+        super().__init__(allowed)
+
 
 class Config(pydantic.BaseModel):
     """Base of every scenario configuration.
@@ -42,12 +74,87 @@ class Config(pydantic.BaseModel):
     Unknown keys are errors; instances are immutable (and hashable when their fields are: use tuples,
     not lists); defaults are validated too, so a bad default in a scenario is a bug found at once; and
     NaN or infinity is never a valid value: a quantity without bound is written as ``float | None``
-    with ``None`` meaning unbounded.
+    with ``None`` meaning unbounded (``"none"`` in TOML). Numbers, booleans and strings are not
+    converted into one another. A rule between fields goes in a ``model_validator(mode="after")``
+    (so that every field it reads is validated, whatever their order) and fails through
+    :meth:`require`, which names the field the user set.
     """
 
     model_config = pydantic.ConfigDict(
         extra="forbid", frozen=True, validate_default=True, allow_inf_nan=False
     )
+
+    @pydantic.model_validator(mode="wrap")
+    @classmethod
+    def _from_mapping(cls, data: Any, handler: pydantic.ModelWrapValidatorHandler[Self]) -> Self:
+        # (A model validator: pydantic allows no field validator before a union's discriminator.)
+        if not isinstance(data, collections.abc.Mapping):
+            return handler(data)
+        given = data.given if isinstance(data, _Given) else None
+        checked = dict(data)
+        for key, value in data.items():
+            field = _field(cls, key)
+            if field is None:
+                continue  # an unknown key: pydantic names it
+            # pydantic's lax mode reads true as 1, 1 and "yes" as true and "2.5" as 2.5: a value of
+            # the wrong TOML type is refused here instead; "none" becomes None where None is allowed.
+            value = _toml_value(field.annotation, field.metadata, value, (key,))
+            default = field.default
+            if isinstance(value, collections.abc.Mapping) and isinstance(default, Config) and (
+                    type(default) is _unwrap(field.annotation, [])[0]):
+                # A partial table changes only the keys it gives: the rest keep the scenario's default
+                # (IdealCase2Config's controller is case 2; [controller] m_k = 4 must not reset it).
+                value = _merged(default.model_dump(exclude_unset=True, by_alias=True), value)
+            checked[key] = value
+        config = handler(checked)
+        if given is not None:
+            # The keys filled in from a default were not set by the user: rules must not name them
+            # (the rules of subclasses run after this validator, so they see the keys given).
+            object.__setattr__(config, "__pydantic_fields_set__", {
+                name for name, info in type(config).model_fields.items() if {name, info.alias} & given})
+        return config
+
+    def require(self, condition: bool, allowed: collections.abc.Mapping[str, str]) -> None:
+        """Fail a rule between fields unless ``condition`` holds, naming the field the user set.
+
+        Parameters
+        ----------
+        condition : bool
+            Whether the rule holds.
+        allowed : Mapping[str, str]
+            For each field the rule relates, what that field would have to be
+            (``{"window_s": "a time < duration_s = 30.0 [s]", "duration_s": "a duration > ..."}``).
+            The error names the first of them that was set explicitly, or else the first.
+
+        Raises
+        ------
+        FieldError
+            When ``condition`` is false (pydantic turns it into a validation error at that field).
+        """
+        if condition:
+            return
+        names = list(allowed)
+        given = [name for name in names if name in self.model_fields_set]
+        name = (given or names)[0]
+        raise FieldError(name, getattr(self, name), allowed[name])
+
+    def require_order(self, low: str, high: str, *, strict: bool = False, unit: str = "") -> None:
+        """Require ``low <= high`` (``<`` when ``strict``) between two numeric fields, as :meth:`require`.
+
+        Parameters
+        ----------
+        low, high : str
+            The field names (``"step_s"``, ``"duration_s"``).
+        strict : bool, optional
+            Whether the two may not be equal.
+        unit : str, optional
+            Unit shown in the message (``"s"``).
+        """
+        a, b = getattr(self, low), getattr(self, high)
+        below, above = ("<", ">") if strict else ("<=", ">=")
+        unit = f" [{unit}]" if unit else ""
+        self.require(a < b if strict else a <= b, {low: f"a number {below} {high} = {b}{unit}",
+                                                   high: f"a number {above} {low} = {a}{unit}"})
 
     @classmethod
     def from_dict(cls, data: collections.abc.Mapping[str, Any], *, prefix: str = "") -> Self:
@@ -74,6 +181,34 @@ class Config(pydantic.BaseModel):
             return cls.model_validate(data)
         except pydantic.ValidationError as error:
             raise config_error(error, cls, prefix=prefix) from None
+
+
+def distinct(values: collections.abc.Sequence[Any], what: str) -> Any:
+    """``values`` unless an item repeats an earlier one; for field validators of lists whose items
+    name coordinates or runs (two runs of one case would share a label).
+
+    Parameters
+    ----------
+    values : sequence
+        The validated list.
+    what : str
+        What each item is (``"a forcing amplitude p > 0"``), for the message.
+
+    Returns
+    -------
+    sequence
+        ``values``, unchanged.
+
+    Raises
+    ------
+    FieldError
+        At the first repeated item.
+    """
+    for i, value in enumerate(values):
+        if value in values[:i]:
+            first = list(values).index(value)
+            raise FieldError((i,), value, f"{what}, each once (item {first} is the same)")
+    return values
 
 
 def load_toml(path: str | Path) -> dict[str, Any]:
@@ -151,9 +286,23 @@ def config_error(
         value = ctx.get("tag", MISSING)
         required = " (required)" if value is MISSING else ""
         return ConfigError(f"{field}.{key}", value, f"one of {tags}{required}")
+    if kind == "value_error" and isinstance(ctx.get("error"), FieldError):
+        # A validator that names the field at fault, below the location pydantic reports.
+        fault = ctx["error"]
+        return ConfigError(_dotted(prefix, path + list(fault.path)) or "config", fault.value, fault.allowed)
+    if kind == "value_error" and isinstance(ctx.get("error"), ConfigError):
+        # A validator that checks a value with a domain function (table_3_3_law): its field is
+        # internal, the location is the one the user wrote.
+        fault = ctx["error"]
+        return ConfigError(field, fault.value, fault.allowed)
     if kind in ("value_error", "assertion_error"):
         # A validator's own message is the most precise statement of the rule.
         return ConfigError(field, first["input"], str(ctx.get("error", first["msg"])))
+    if kind == "missing" and path and isinstance(path[-1], int):
+        # A list with too few items for a fixed-length field: name the list the user wrote.
+        path, target = _resolve(model, tuple(first["loc"])[:-1])
+        allowed = _describe(target.annotation, target.metadata) if target.annotation is not None else None
+        return ConfigError(_dotted(prefix, path) or "config", first["input"], allowed or "a longer list")
     allowed = _describe(target.annotation, target.metadata) if target.annotation is not None else None
     if allowed is None:
         allowed = "a value" if kind == "missing" else re.sub(r"^Input should be ", "", first["msg"])
@@ -294,10 +443,18 @@ def _describe(annotation: Any, metadata: list[Any]) -> str | None:
     if _is_model(annotation):
         return "a table with the keys " + ", ".join(_keys(annotation))
     if origin in (typing.Union, types.UnionType):
-        parts = [_describe(*_unwrap(a, [])) for a in args if a is not type(None)]
+        members = [a for a in args if a is not type(None)]
+        # constraints given on the field (``float | None = Field(None, gt=0)``) bind its one member
+        extra = metadata if len(members) == 1 else []
+        parts = [_describe(*_unwrap(a, extra)) for a in members]
         if None in parts:
             return None
-        return " or ".join(parts) + (", or None" if type(None) in args else "")
+        return " or ".join(parts) + (f', or "{NONE}"' if type(None) in args else "")
+    if origin is tuple and args and args[-1] is not Ellipsis:
+        inner = [_describe(*_unwrap_annotated(a, [])) or "a value" for a in args]
+        if len(set(inner)) == 1:
+            return f"a list of {len(args)} items, each {inner[0]}"
+        return f"a list of {len(args)} items: " + "; ".join(inner)
     if origin in _SEQUENCES:
         items = [a for a in args if a is not Ellipsis]
         inner = _describe(*_unwrap(items[0], [])) if len(items) == 1 else None
@@ -328,6 +485,83 @@ def _lengths(metadata: list[Any]) -> str:
     words = [f"at least {low}"] if low is not None else []
     words += [f"at most {high}"] if high is not None else []
     return f" of length {' and '.join(words)}" if words else ""
+
+
+class _Given(dict):  # type: ignore[type-arg]
+    """A nested table completed from its default, remembering the keys the user gave."""
+
+    given: frozenset[str]
+
+
+def _merged(default: collections.abc.Mapping[str, Any], table: collections.abc.Mapping[str, Any]) -> _Given:
+    """``table`` over ``default`` (a dump of the fields set in a default), tables merged within."""
+    out = _Given(default)
+    out.given = table.given if isinstance(table, _Given) else frozenset(table)
+    for key, value in out.items():
+        if isinstance(value, collections.abc.Mapping) and key not in table:
+            out[key] = _merged(value, {})
+    for key, value in table.items():
+        if isinstance(value, collections.abc.Mapping) and isinstance(out.get(key), collections.abc.Mapping):
+            value = _merged(out[key], value)
+        out[key] = value
+    return out
+
+
+def _toml_value(annotation: Any, metadata: list[Any], value: Any, path: tuple[str | int, ...]) -> Any:
+    """``value`` checked against the scalar types in ``annotation`` (items of lists included).
+
+    Raises :class:`FieldError` (``path``: the field's and item's path) for a boolean or string where a
+    number is wanted and for anything but a boolean where one is wanted; returns ``value`` with
+    ``"none"`` replaced by ``None`` where the annotation allows ``None`` and no string. Anything
+    else (models, literals, strings) is left to pydantic.
+    """
+    annotation, metadata = _unwrap_annotated(annotation, metadata)
+    origin = typing.get_origin(annotation)
+    if origin in (typing.Union, types.UnionType):
+        members = typing.get_args(annotation)
+        others = [m for m in members if m is not type(None)]
+        if type(None) in members and isinstance(value, str) and value == NONE and not any(
+                _admits_str(m) for m in others):
+            return None
+        if value is None or len(others) != 1:
+            return value
+        try:
+            return _toml_value(others[0], metadata, value, path)
+        except FieldError as error:
+            raise FieldError(error.path, error.value, _describe(annotation, metadata) or error.allowed) from None
+    if annotation is bool:
+        if not isinstance(value, bool):
+            raise FieldError(path, value, "true or false")
+        return value
+    if annotation in (int, float):
+        if isinstance(value, (bool, str, bytes)):
+            raise FieldError(path, value, _describe(annotation, metadata) or "a number")
+        return value
+    if origin in _SEQUENCES and isinstance(value, (list, tuple)):
+        items = [_toml_value(_item(annotation, i), [], v, (*path, i)) for i, v in enumerate(value)]
+        return type(value)(items) if any(a is not b for a, b in zip(items, value)) else value
+    return value
+
+
+def _unwrap_annotated(annotation: Any, metadata: list[Any]) -> tuple[Any, list[Any]]:
+    metadata = list(metadata)
+    while typing.get_origin(annotation) is typing.Annotated:
+        annotation, *extra = typing.get_args(annotation)
+        metadata.extend(extra)
+    flat: list[Any] = []
+    for item in metadata:
+        flat.extend(item.metadata if isinstance(item, FieldInfo) else [item])
+    return annotation, flat
+
+
+def _admits_str(annotation: Any) -> bool:
+    annotation, _ = _unwrap_annotated(annotation, [])
+    if annotation is str or annotation is Any:
+        return True
+    if typing.get_origin(annotation) is typing.Literal:
+        return NONE in typing.get_args(annotation)
+    return typing.get_origin(annotation) in (typing.Union, types.UnionType) and any(
+        _admits_str(a) for a in typing.get_args(annotation))
 
 
 def _dotted(prefix: str, path: list[str | int]) -> str:

@@ -17,7 +17,7 @@ import math
 import numpy as np
 import pydantic
 
-from rigdyn.config import Config
+from rigdyn.config import Config, FieldError
 from rigdyn.core.random import member_keys, uniforms
 from rigdyn.core.system import Variable
 from rigdyn.errors import Status
@@ -46,10 +46,17 @@ class PendulumEnsembleConfig(Config):
     theta0_rad: tuple[float, float] = (-math.pi, math.pi)  # Monte Carlo: uniform initial angle
     omega0_rad_s: tuple[float, float] = (-1.0, 1.0)  # Monte Carlo: uniform initial angular velocity
 
+    @pydantic.field_validator("theta0_rad", "omega0_rad_s")
+    @classmethod
+    def _a_range(cls, bounds: tuple[float, float]) -> tuple[float, float]:
+        if not bounds[0] <= bounds[1]:
+            raise FieldError((), bounds, "a range [low, high] with low <= high")
+        return bounds
+
     @pydantic.model_validator(mode="after")
     def _window_fits(self) -> "PendulumEnsembleConfig":
-        if not self.step_s <= self.window_s <= self.duration_s:
-            raise ValueError("step_s <= window_s <= duration_s")
+        self.require_order("step_s", "window_s", unit="s")
+        self.require_order("window_s", "duration_s", unit="s")
         return self
 
     def params(self) -> DrivenPendulumParams:

@@ -14,7 +14,7 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.config import Config
+from rigdyn.config import Config, FieldError
 from rigdyn.examples.driven_pendulum_jobs import PendulumEnsembleConfig, rotation_map_job
 from rigdyn.execute import Axis, Execution, map_dataset, plot_map
 from rigdyn.scenarios.base import Quantity, provenance
@@ -32,6 +32,16 @@ class RotationMapConfig(Config):
     n_frequency: int = pydantic.Field(13, ge=2)
     members_per_point: int = pydantic.Field(200, ge=1)
     seed: int = pydantic.Field(0, ge=0)
+
+    @pydantic.field_validator("amplitude_rad_s2", "frequency_rad_s")
+    @classmethod
+    def _a_range(cls, bounds: tuple[float, float], info: pydantic.ValidationInfo) -> tuple[float, float]:
+        # the map's axis runs from the first value to the second; a drive amplitude is >= 0
+        low = 0.0 if info.field_name == "amplitude_rad_s2" else None
+        if not ((low is None or bounds[0] >= low) and bounds[0] < bounds[1]):
+            raise FieldError((), bounds, "a range [low, high] with " + ("0 <= " if low is not None else "") +
+                             "low < high")
+        return bounds
 
 
 class PendulumRotationMap:

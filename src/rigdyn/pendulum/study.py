@@ -15,6 +15,7 @@ PDFs of R (histogram with per-bin intervals and Gaussian KDE with a bootstrap ba
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Literal
 
@@ -26,8 +27,9 @@ from numpy.typing import NDArray
 from rigdyn.analysis.statistics import (
     histogram_density, kernel_density, mean_interval, proportion_interval, quantile_interval,
 )
-from rigdyn.config import Config
+from rigdyn.config import Config, distinct
 from rigdyn.core.system import Variable
+from rigdyn.errors import ConfigError
 from rigdyn.execute import Execution, Job, task_threads
 from rigdyn.pendulum.predictive import PredictiveControl, WaveRuns, run_wave_pendulums
 from rigdyn.pendulum.waves import (
@@ -77,8 +79,7 @@ class WaveCaseConfig(Config):
 
     @pydantic.model_validator(mode="after")
     def _step_fits(self) -> "WaveCaseConfig":
-        if not self.step_s <= self.duration_s:
-            raise ValueError(f"step_s ({self.step_s}) must not exceed duration_s ({self.duration_s})")
+        self.require_order("step_s", "duration_s", unit="s")  # at least one step
         return self
 
     def wave(self) -> ScaledWave:
@@ -117,6 +118,28 @@ class WaveStudyConfig(Config):
     bootstrap: int = pydantic.Field(200, ge=10)
     seed: int = pydantic.Field(6023, ge=0)
 
+    @pydantic.field_validator("cases")
+    @classmethod
+    def _distinct(cls, cases: tuple[str, ...]) -> tuple[str, ...]:
+        return distinct(cases, "a Table 6.1 case 'a'-'f'")  # one job and one coordinate per case
+
+    @pydantic.model_validator(mode="after")
+    def _cases_run(self) -> "WaveStudyConfig":
+        # what each case's job checks when it starts, checked now: the step, and a wave whose scaling
+        # holds (with amplitude_rule = 'midpoint' w_1 is not the dominant component of the wave)
+        self.require_order("step_s", "duration_s", unit="s")
+        for case in self.cases:
+            problem = _wave_problem(case, self.amplitude_rule, self.frequency_target, self.height)
+            if problem is not None:
+                rules = f"amplitude_rule = {self.amplitude_rule!r}, frequency_target = {self.frequency_target!r}"
+                self.require(False, {
+                    "amplitude_rule": f"a rule under which the wave of Table 6.1 case {case} scales with "
+                                      f"frequency_target = {self.frequency_target!r} (frequency_target allows only "
+                                      f"{problem})",
+                    "frequency_target": f"{problem} (Table 6.1 case {case})",
+                    "height": f"a height for which the wave of Table 6.1 case {case} scales with {rules}"})
+        return self
+
     def case_config(self, case: str) -> WaveCaseConfig:
         """The job config of one case (Table 6.1 row plus the common settings)."""
         row = table_6_1()[case]
@@ -124,6 +147,18 @@ class WaveStudyConfig(Config):
                               gain=row.gain, control=self.control, gamma=self.gamma, duration_s=self.duration_s,
                               step_s=self.step_s, initial=self.initial, amplitude_rule=self.amplitude_rule,
                               frequency_target=self.frequency_target, height=self.height)
+
+
+@functools.lru_cache(maxsize=256)
+def _wave_problem(case: str, amplitude_rule: str, frequency_target: str, height: str) -> str | None:
+    """Why the scaled wave of a Table 6.1 case cannot be built with these readings (None: it can)."""
+    row = table_6_1()[case]
+    try:
+        table_6_1_wave(row.p, row.cutoff_rad_s, row.components, frequency_target=frequency_target, height=height,
+                       amplitude_rule=amplitude_rule)
+    except ConfigError as error:
+        return error.allowed
+    return None
 
 
 MEMBER_VARIABLES = (

@@ -17,6 +17,7 @@ the uncontrolled pendulum never rotates from rest.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable
 from typing import Literal
 
@@ -25,9 +26,9 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.config import Config
+from rigdyn.config import Config, FieldError, distinct
 from rigdyn.pendulum import presets
-from rigdyn.pendulum.trials import initiation_study
+from rigdyn.pendulum.trials import STEP, initiation_study
 from rigdyn.plots import pendulum as plots
 from rigdyn.scenarios.base import Quantity, provenance
 
@@ -60,14 +61,30 @@ class InitiationConfig(Config):
     save_interval_s: pydantic.PositiveFloat = 0.05  # a multiple of the 1 ms step
     seed: int = pydantic.Field(20240601, ge=0)
 
+    @pydantic.field_validator("controllers", "frequencies_hz", "p_values")
+    @classmethod
+    def _distinct(cls, values: tuple, info: pydantic.ValidationInfo) -> tuple:
+        what = {"controllers": "a controller", "frequencies_hz": "a frequency > 0 [Hz]", "p_values": "a p > 0"}
+        return distinct(values, what[info.field_name])  # each item is one coordinate of the Dataset
+
+    @pydantic.field_validator("save_interval_s")
+    @classmethod
+    def _whole_steps(cls, value: float) -> float:
+        return whole_steps(value)
+
     @pydantic.model_validator(mode="after")
     def _window_inside(self):
-        if not self.window_s < self.duration_s:
-            raise ValueError(f"window_s ({self.window_s}) must be shorter than duration_s ({self.duration_s})")
-        steps = self.save_interval_s / 1e-3
-        if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
-            raise ValueError(f"save_interval_s ({self.save_interval_s}) must be a multiple of 0.001 s")
+        self.require_order("window_s", "duration_s", strict=True, unit="s")
         return self
+
+
+def whole_steps(save_interval: float) -> float:
+    """``save_interval`` [s] if it is a whole number of integration steps (as run_trials requires)."""
+    steps = save_interval / STEP
+    save_every = round(steps) if math.isfinite(steps) else 0
+    if save_every < 1 or abs(save_every * STEP - save_interval) > 1e-9:
+        raise FieldError((), save_interval, f"a multiple of the {STEP} s step [s]")
+    return save_interval
 
 
 def controller_options(config: InitiationConfig) -> dict:

@@ -86,8 +86,7 @@ class ComparisonConfig(Config):
         self.require(end <= duration, {
             "uncontrolled_window_s": f"a window [start, end] [s] ending by duration_s = {duration} [s]",
             "duration_s": f"a duration >= the end of uncontrolled_window_s, {end} [s]"})
-        self.require(self.save_step_s <= duration, {"save_step_s": f"a step <= duration_s = {duration} [s]",
-                                                    "duration_s": f"a duration >= save_step_s = {self.save_step_s} [s]"})
+        self.require_order("save_step_s", "duration_s", unit="s")
         # the stick fraction is measured from 10 s after switch-on, the amplitudes over the last measure_last_s
         on, last = self.switch_on_s, self.measure_last_s
         self.require(on + 10.0 < duration - last, {

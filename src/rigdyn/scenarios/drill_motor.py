@@ -22,7 +22,7 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.config import Config
+from rigdyn.config import Config, FieldError
 from rigdyn.drillstring.motor import (LINEAR_PART_S, damping_from_final_speed, damping_from_pair, first_order_response,
                                       fit_run_up, half_step, identify_run_up_two_point, motor_torque_from_estimate,
                                       motor_torque_from_pair, rounding_envelope, two_point_bias)
@@ -60,10 +60,28 @@ def _error_explanation(thesis: float, error: float, damping: float, inertia: flo
             f"Eq. 4.15, not the printed {inertia} kg m^2")
 
 
+def _motor_table(name: str, columns: tuple[str, ...], rows: int | None = None) -> str:
+    """``name`` if it is a CSV stem in rigdyn/data with these numeric columns (and row count)."""
+    shape = f"the stem of a CSV file in rigdyn/data with the numeric columns {', '.join(columns)}"
+    shape += f" and {rows} rows" if rows else ""
+    try:
+        table = load_table(name)
+    except (OSError, ValueError):  # no such file (ConfigError), or a name no file can have
+        raise FieldError((), name, shape) from None
+    if any(not isinstance(table.columns.get(c), np.ndarray) for c in columns) or (rows and len(table) != rows):
+        raise FieldError((), name, shape)
+    return name
+
+
 class MotorPairsConfig(Config):
     """Table 4.1 has no settings beyond the data file."""
 
     table: str = TABLE_4_1
+
+    @pydantic.field_validator("table")
+    @classmethod
+    def _pairs_table(cls, name: str) -> str:
+        return _motor_table(name, ("speed_rad_s", "tob_nm", "t_hat_percent"), rows=2 * len(THESIS_PAIR_TORQUE_NM))
 
 
 @register
@@ -148,6 +166,43 @@ class MotorRunUpConfig(Config):
     synthetic_noise_rad_s: float = pydantic.Field(0.01, ge=0.0)
     synthetic_torque_nm: pydantic.PositiveFloat = 28.414
     seed: int = 42
+
+    @pydantic.field_validator("table")
+    @classmethod
+    def _run_up_table(cls, name: str) -> str:
+        return _motor_table(name, ("tt_nm", "final_speed_rad_s", "ct_hat_nms_per_rad", "jt_hat_kgm2", "t_hat_percent",
+                                   "error_percent"))
+
+    @pydantic.model_validator(mode="after")
+    def _enough_samples(self):
+        # the two-point identification fits a line to the samples in [0, linear_part_s] (>= 3) and
+        # averages the last tenth of the record (>= 2 samples), of at least 8 samples
+        duration, step, linear = self.synthetic_duration_s, self.synthetic_step_s, self.linear_part_s
+        self.require(linear < duration, {"linear_part_s": f"a time < synthetic_duration_s = {duration} [s]",
+                                         "synthetic_duration_s": f"a duration > linear_part_s = {linear} [s]"})
+        self.require(duration / step <= 1e7, {  # the record is held in memory, several arrays of it
+            "synthetic_step_s": f"a step >= synthetic_duration_s / 1e7 = {duration / 1e7:g} [s] (10^7 samples)",
+            "synthetic_duration_s": f"a duration <= 1e7 synthetic_step_s = {step * 1e7:g} [s] (10^7 samples)"})
+        last = round(duration / step)  # index of the last sample k, at t = k step, as the run makes them
+        k = min(last, math.floor(linear / step))
+        for _ in range(2):  # the division rounds: settle k on the run's own comparison k step <= t_l
+            k += k < last and (k + 1) * step <= linear
+            k -= k >= 0 and k * step > linear
+        early = k + 1  # samples with t <= linear_part_s
+        threshold = (1 - 0.1) * (last * step)
+        k = min(last, math.ceil(threshold / step))
+        for _ in range(2):
+            k -= k > 0 and (k - 1) * step >= threshold
+            k += k <= last and k * step < threshold
+        late = last - k + 1  # samples with t >= 90 % of the record
+        where = (f"3 samples in linear_part_s = {linear} s and 2 in the last tenth of synthetic_duration_s = "
+                 f"{duration} s")
+        self.require(last >= 7 and early >= 3 and late >= 2, {
+            "synthetic_step_s": f"a step small enough for {where}",
+            "synthetic_duration_s": f"a duration long enough for 2 samples of synthetic_step_s = {step} s in its "
+                                    "last tenth",
+            "linear_part_s": f"a time long enough for 3 samples of synthetic_step_s = {step} s"})
+        return self
 
 
 @register

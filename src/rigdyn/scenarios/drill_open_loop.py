@@ -75,8 +75,7 @@ class OneDofConfig(Config):
         start, duration = self.window_start_s, self.duration_s
         self.require(start < duration, {"window_start_s": f"a time < duration_s = {duration} [s]",
                                         "duration_s": f"a duration > window_start_s = {start} [s]"})
-        self.require(self.save_step_s <= duration, {"save_step_s": f"a step <= duration_s = {duration} [s]",
-                                                    "duration_s": f"a duration >= save_step_s = {self.save_step_s} [s]"})
+        self.require_order("save_step_s", "duration_s", unit="s")
         return self
 
     def params(self) -> OneDofParams:
@@ -244,8 +243,7 @@ class TwoDofConfig(Config):
         start, duration = self.window_start_s, self.duration_s
         self.require(start < duration, {"window_start_s": f"a time < duration_s = {duration} [s]",
                                         "duration_s": f"a duration > window_start_s = {start} [s]"})
-        self.require(self.save_step_s <= duration, {"save_step_s": f"a step <= duration_s = {duration} [s]",
-                                                    "duration_s": f"a duration >= save_step_s = {self.save_step_s} [s]"})
+        self.require_order("save_step_s", "duration_s", unit="s")
         self.require(self.zoom_s[1] <= duration, {
             "zoom_s": f"a window [start, end] [s] ending by duration_s = {duration} [s]",
             "duration_s": f"a duration >= the end of zoom_s, {self.zoom_s[1]} [s]"})

@@ -77,8 +77,7 @@ class SlidingModeRunConfig(Config):
         self.require(self.measure_last_s < duration, {
             "measure_last_s": f"a duration < duration_s = {duration} [s]",
             "duration_s": f"a duration > measure_last_s = {self.measure_last_s} [s]"})
-        self.require(self.save_step_s <= duration, {"save_step_s": f"a step <= duration_s = {duration} [s]",
-                                                    "duration_s": f"a duration >= save_step_s = {self.save_step_s} [s]"})
+        self.require_order("save_step_s", "duration_s", unit="s")
         return self
 
 

@@ -18,7 +18,7 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.config import Config, FieldError
+from rigdyn.config import Config, FieldError, distinct
 from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import SlidingModeParams
 from rigdyn.drillstring.presets import table_4_3_settings
@@ -47,9 +47,7 @@ class Table43Config(Config):
     @pydantic.field_validator("cases")
     @classmethod
     def _distinct(cls, cases: tuple[str, ...]) -> tuple[str, ...]:
-        if len(set(cases)) != len(cases):  # each case is one run, named by its letter
-            raise FieldError((), cases, "distinct Table 4.3 cases among 'a'-'f'")
-        return cases
+        return distinct(cases, "a Table 4.3 case 'a'-'f'")  # each case is one run, named by its letter
 
     @pydantic.field_validator("uncontrolled_window_s")
     @classmethod
@@ -64,8 +62,7 @@ class Table43Config(Config):
         self.require(end <= duration, {
             "uncontrolled_window_s": f"a window [start, end] [s] ending by duration_s = {duration} [s]",
             "duration_s": f"a duration >= the end of uncontrolled_window_s, {end} [s]"})
-        self.require(self.save_step_s <= duration, {"save_step_s": f"a step <= duration_s = {duration} [s]",
-                                                    "duration_s": f"a duration >= save_step_s = {self.save_step_s} [s]"})
+        self.require_order("save_step_s", "duration_s", unit="s")
         self.require(self.switch_on_s < duration, {
             "switch_on_s": f"a time < duration_s = {duration} [s]",
             "duration_s": f"a duration > switch_on_s = {self.switch_on_s} [s]"})

@@ -42,6 +42,11 @@ class DrivenPendulumConfig(Config):
     rtol: PositiveFloat = 1e-11
     seed: int = 0
 
+    @pydantic.model_validator(mode="after")
+    def _step_fits(self):
+        self.require_order("step_s", "duration_s", unit="s")  # at least one step
+        return self
+
 
 @register
 class DrivenPendulum:

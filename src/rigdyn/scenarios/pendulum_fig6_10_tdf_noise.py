@@ -15,7 +15,8 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.config import Config
+from rigdyn.config import Config, distinct
+from rigdyn.scenarios._pendulum_trials import whole_steps
 from rigdyn.scenarios.base import Quantity, provenance
 from rigdyn.scenarios.pendulum_fig6_9_tdf_maintenance import MaintenanceConfig, Ramp, maintenance_dataset, plot_cases
 from rigdyn.scenarios.registry import register
@@ -37,6 +38,17 @@ class NoiseConfig(Config):
     realisations: int = pydantic.Field(10, ge=1, le=10_000)
     save_interval_s: pydantic.PositiveFloat = 0.01
     seed: int = pydantic.Field(20240610, ge=0)
+
+    @pydantic.field_validator("noise_on", "controllers")
+    @classmethod
+    def _distinct(cls, values: tuple, info: pydantic.ValidationInfo) -> tuple:
+        what = {"noise_on": "where the noise goes", "controllers": "a controller"}[info.field_name]
+        return distinct(values, what)  # each item is one coordinate of the Dataset
+
+    @pydantic.field_validator("save_interval_s")
+    @classmethod
+    def _whole_steps(cls, value: float) -> float:
+        return whole_steps(value)
 
 
 def _maintenance(config: NoiseConfig, where: str) -> MaintenanceConfig:

@@ -21,7 +21,7 @@ from matplotlib.figure import Figure
 
 from rigdyn.analysis.basins import mirror_agreement
 from rigdyn.analysis.rotation import MOTION_NAMES, Motion
-from rigdyn.config import Config
+from rigdyn.config import Config, distinct
 from rigdyn.errors import ConfigError
 from rigdyn.pendulum import presets
 from rigdyn.pendulum.basins import cell_centres, pendulum_basins
@@ -52,10 +52,14 @@ class BasinsConfig(Config):
     continuation_from_p: pydantic.PositiveFloat = 0.2
     continuation_step: pydantic.PositiveFloat = 0.05  # arclength step in (theta, theta', p)
 
+    @pydantic.field_validator("p_values")
+    @classmethod
+    def _distinct(cls, values: tuple[float, ...]) -> tuple[float, ...]:
+        return distinct(values, "a forcing amplitude p > 0")  # each p is one coordinate of the Dataset
+
     @pydantic.model_validator(mode="after")
     def _record_fits(self):
-        if self.record >= self.periods:
-            raise ValueError(f"record ({self.record}) must be smaller than periods ({self.periods})")
+        self.require_order("record", "periods", strict=True, unit="forcing periods")
         return self
 
 

@@ -17,11 +17,12 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.config import Config
+from rigdyn.config import Config, FieldError, distinct
 from rigdyn.pendulum import presets
 from rigdyn.pendulum.model import FORCING, HarmonicForcing, OMEGA, THETA
 from rigdyn.pendulum.orbits import find_rotating_orbit
 from rigdyn.pendulum.trials import kept_rotation, mean_abs_u, motor_command, run_trials
+from rigdyn.scenarios._pendulum_trials import whole_steps
 from rigdyn.scenarios.base import Quantity, provenance
 from rigdyn.scenarios.registry import register
 
@@ -61,6 +62,26 @@ class MaintenanceConfig(Config):
     realisations: int = pydantic.Field(1, ge=1, le=10_000)  # noise realisations per case
     save_interval_s: pydantic.PositiveFloat = 0.01
     seed: int = pydantic.Field(20240609, ge=0)  # case (amplitude a, ramp b) runs with seed + 1000 (a n_ramps + b)
+
+    @pydantic.field_validator("amplitudes_m", "controllers")
+    @classmethod
+    def _distinct(cls, values: tuple, info: pydantic.ValidationInfo) -> tuple:
+        what = {"amplitudes_m": "an amplitude > 0 [m]", "controllers": "a controller"}[info.field_name]
+        return distinct(values, what)  # each item is one coordinate of the Dataset
+
+    @pydantic.field_validator("ramps")
+    @classmethod
+    def _distinct_names(cls, ramps: tuple[Ramp, ...]) -> tuple[Ramp, ...]:
+        names = [r.name for r in ramps]
+        for i, name in enumerate(names):
+            if name in names[:i]:  # the ramp coordinate of the Dataset is the name
+                raise FieldError((i, "name"), name, f"a name not used by an earlier ramp ({', '.join(names[:i])})")
+        return ramps
+
+    @pydantic.field_validator("save_interval_s")
+    @classmethod
+    def _whole_steps(cls, value: float) -> float:
+        return whole_steps(value)
 
 
 def _attrs(units, long_name):

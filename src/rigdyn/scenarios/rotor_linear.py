@@ -8,6 +8,7 @@ its first impact. Both are independent of the thesis' windows, so they check the
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Literal
 
@@ -16,7 +17,7 @@ import numpy as np
 import pydantic
 import xarray as xr
 
-from rigdyn.config import Config
+from rigdyn.config import Config, FieldError
 from rigdyn.integrate.solve import solve
 from rigdyn.plots import rotor as rplot
 from rigdyn.rotor import jeffcott_rotor, linear_amplitudes, linear_response, linear_steady_state, table_5_2
@@ -33,7 +34,7 @@ THESIS_DIGIT = 0.005
 class LinearCheckConfig(Config):
     """Speeds [rad/s] below grazing to compare with the closed form, and the sweep around grazing."""
 
-    omegas: tuple[float, ...] = (40.0, 60.0, 70.0, 75.51, 80.0, 81.0)
+    omegas: tuple[pydantic.PositiveFloat, ...] = pydantic.Field((40.0, 60.0, 70.0, 75.51, 80.0, 81.0), min_length=1)
     periods: int = pydantic.Field(50, ge=1)
     points_per_period: int = pydantic.Field(64, ge=4)
     rtol: float = pydantic.Field(1e-11, gt=0, lt=1)
@@ -43,8 +44,31 @@ class LinearCheckConfig(Config):
     phi0: float = 0.0
     separation_rule: Literal["free", "contact"] = "free"
     sweep: SweepSettings = SweepSettings(lyapunov_periods=0)
-    n_ranges: int = 1
-    lead_in: int = 0
+    n_ranges: int = pydantic.Field(1, ge=1)  # the sweep engine refuses 0 ranges, a negative lead-in
+    lead_in: int = pydantic.Field(0, ge=0)
+
+    @pydantic.field_validator("grazing_window")
+    @classmethod
+    def _a_window(cls, window: tuple[float, float]) -> tuple[float, float]:
+        if not window[0] < window[1]:
+            raise FieldError((), window, "a window [from, to] [rad/s] around the grazing speed with from < to")
+        return window
+
+    @pydantic.model_validator(mode="after")
+    def _sweep_above_zero(self):
+        # the sweep runs from the grazing speed + from, rounded down to a multiple of sweep_step
+        lowest = self.sweep_step - _grazing_speed()
+        self.require(self.grazing_window[0] >= lowest, {
+            "grazing_window": f"a window whose start is >= sweep_step - w_g = {lowest:.6g} [rad/s] (speeds > 0)",
+            "sweep_step": f"a step <= w_g + grazing_window[0] = {_grazing_speed() + self.grazing_window[0]:.6g} "
+                          "[rad/s]"})
+        return self
+
+
+@functools.cache
+def _grazing_speed() -> float:
+    """The closed-form grazing speed w_g [rad/s] of Table 5.2 (the unbalance phase does not change it)."""
+    return grazing_frequency(table_5_2())
 
 
 @register

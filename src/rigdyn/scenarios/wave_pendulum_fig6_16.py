@@ -51,6 +51,11 @@ class WaveExcitedPendulumConfig(Config):
     record_every: int = pydantic.Field(20, ge=1)
     seed: int = pydantic.Field(616, ge=0)
 
+    @pydantic.model_validator(mode="after")
+    def _step_fits(self):
+        self.require_order("step_s", "duration_s", unit="s")  # at least one step
+        return self
+
 
 def _mixed(theta: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     turns = (theta.max(axis=-1) - theta.min(axis=-1)) >= 2 * math.pi

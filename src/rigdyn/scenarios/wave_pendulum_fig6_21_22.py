@@ -53,6 +53,15 @@ class ControlExampleConfig(Config):
             raise ValueError("one of the Table 6.1 cases a-f")
         return case
 
+    @pydantic.model_validator(mode="after")
+    def _fits(self):
+        self.require_order("step_s", "duration_s", unit="s")  # at least one step
+        if self.example is not None:  # a member that is run
+            self.require(self.example < self.realisations, {
+                "example": f'a member index < realisations = {self.realisations}, or "none"',
+                "realisations": f"an integer > example = {self.example}"})
+        return self
+
 
 class Fig621Config(ControlExampleConfig):
     """Fig. 6.21: Table 6.1 case d (p = 0.1774)."""

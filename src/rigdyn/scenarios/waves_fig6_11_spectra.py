@@ -33,6 +33,11 @@ class SpectraConfig(Config):
     points: int = pydantic.Field(2000, ge=10, le=1_000_000)
     g_m_s2: pydantic.PositiveFloat = 9.81
 
+    @pydantic.model_validator(mode="after")
+    def _a_band(self):
+        self.require_order("omega_min_rad_s", "omega_max_rad_s", strict=True, unit="rad/s")
+        return self
+
 
 def hs_label(hs: float) -> str:
     """Short text of a height for quantity names: 1e-4, 2.5e-3."""

@@ -47,6 +47,11 @@ class RealisationsConfig(Config):
     ensemble_time_s: float = pydantic.Field(50.0, ge=0.0)
     seed: int = 0
 
+    @pydantic.model_validator(mode="after")
+    def _step_fits(self):
+        self.require_order("step_s", "duration_s", unit="s")  # at least one step
+        return self
+
 
 def variance_standard_error(amplitude: np.ndarray, members: int) -> float:
     """Standard error [m^2] of the sample variance of Y = sum a_k cos(phi_k) over ``members`` draws.

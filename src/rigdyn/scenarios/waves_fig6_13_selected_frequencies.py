@@ -61,6 +61,11 @@ class SelectedFrequenciesConfig(Config):
     points: int = pydantic.Field(501, ge=10, le=100_000)
     seed: int = 0
 
+    @pydantic.model_validator(mode="after")
+    def _step_fits(self):
+        self.require_order("sample_interval_s", "record_duration_s", unit="s")  # at least one step
+        return self
+
 
 @register
 class SelectedFrequencies:

@@ -52,6 +52,11 @@ class ScaledWavesConfig(Config):
     rig_step_s: pydantic.PositiveFloat = 0.01
     seed: int = 0
 
+    @pydantic.model_validator(mode="after")
+    def _step_fits(self):
+        self.require_order("rig_step_s", "rig_duration_s", unit="s")  # at least one step
+        return self
+
 
 @register
 class ScaledWaves:
