@@ -475,10 +475,10 @@ def test_each_field_refuses_bad_values_and_round_trips_good_ones(field: Field, d
     try:
         config = run_config(field.scenario, with_value(field.scenario, field.path, value), toml_file)
     except ConfigError as error:
-        # the field set, an item of it, or (inside a list of tables) the list the user wrote out
-        named = [dotted(field.path[:k]) for k in range(len(field.path), 0, -1)
-                 if k == len(field.path) or isinstance(field.path[k], int)]
-        assert error.field in named or error.field.startswith(field.name + "["), (
+        # the field set or an item of it; inside a list of tables, what the user wrote out is the list
+        lists = [dotted(field.path[:k]) for k in range(1, len(field.path)) if isinstance(field.path[k], int)]
+        written = lists[0] if lists else field.name
+        assert error.field == written or error.field.startswith((written + "[", written + ".")), (
             f"named {error.field!r}, not the field set ({field.name}): {error}")
         check_error(error, error.field)
         return
