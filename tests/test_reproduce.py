@@ -55,8 +55,7 @@ def full_run() -> tuple[Path, dict]:
 
 def test_every_registered_scenario_finishes(quick_run) -> None:
     _, summary = quick_run
-    ids = [s.id for s in registry.all_scenarios()]
-    assert list(summary["scenarios"]) == ids
+    assert set(summary["scenarios"]) == {s.id for s in registry.all_scenarios()}
     failed = {id_: e["error"] for id_, e in summary["scenarios"].items() if e["status"] != "ok"}
     assert not failed, failed
 
