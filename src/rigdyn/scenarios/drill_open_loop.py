@@ -38,30 +38,14 @@ RAD_S_READING = ("Table 3.3 is read with the bit speed in rad/s, the reading in 
 Positive = pydantic.PositiveFloat
 
 
-class OneDofConfig(Config):
-    """Fig. 4.3 setup (SI; the WOB row in kN names a Table 3.3 row)."""
+class OpenLoopRunConfig(Config):
+    """What both open-loop runs share: the run, its measuring window and the J sweep (SI)."""
 
     duration_s: Positive = 200.0
     window_start_s: float = pydantic.Field(100.0, ge=0.0)
     save_step_s: Positive = SAVE_STEP_S
-    wob_row_kn: Positive = 2.19
-    speed_unit: Literal["rad/s", "rpm"] = "rad/s"
-    bha_inertia_kgm2: Positive = INFERRED_J_16_DISKS
-    string_damping_nms_per_rad: float = pydantic.Field(0.005, ge=0.0)
-    string_stiffness_nm_per_rad: Positive = 19.0
-    top_speed_rad_s: Positive = 3.419
-    top_amplitude_rad_s: float = pydantic.Field(0.064, ge=0.0)
-    top_frequency_rad_s: Positive = 3.415
-    top_phase_rad: float = 0.0
-    calibration_inertias_kgm2: tuple[Positive, ...] = pydantic.Field((1.5, 1.56, 1.59, 1.62, 1.65, 1.68, 1.74),
-                                                                      min_length=2)
+    calibration_inertias_kgm2: tuple[Positive, ...] = pydantic.Field(min_length=2)
     rtol: Positive = 1e-10
-
-    @pydantic.field_validator("wob_row_kn")
-    @classmethod
-    def _a_table_row(cls, value: float) -> float:
-        table_3_3_law(value)  # a row that is not in Table 3.3 fails here, listing the rows, not at run time
-        return value
 
     @pydantic.field_validator("calibration_inertias_kgm2")
     @classmethod
@@ -77,6 +61,28 @@ class OneDofConfig(Config):
                                         "duration_s": f"a duration > window_start_s = {start} [s]"})
         self.require_order("save_step_s", "duration_s", unit="s")
         return self
+
+
+class OneDofConfig(OpenLoopRunConfig):
+    """Fig. 4.3 setup (SI; the WOB row in kN names a Table 3.3 row)."""
+
+    wob_row_kn: Positive = 2.19
+    speed_unit: Literal["rad/s", "rpm"] = "rad/s"
+    bha_inertia_kgm2: Positive = INFERRED_J_16_DISKS
+    string_damping_nms_per_rad: float = pydantic.Field(0.005, ge=0.0)
+    string_stiffness_nm_per_rad: Positive = 19.0
+    top_speed_rad_s: Positive = 3.419
+    top_amplitude_rad_s: float = pydantic.Field(0.064, ge=0.0)
+    top_frequency_rad_s: Positive = 3.415
+    top_phase_rad: float = 0.0
+    calibration_inertias_kgm2: tuple[Positive, ...] = pydantic.Field((1.5, 1.56, 1.59, 1.62, 1.65, 1.68, 1.74),
+                                                                      min_length=2)
+
+    @pydantic.field_validator("wob_row_kn")
+    @classmethod
+    def _a_table_row(cls, value: float) -> float:
+        table_3_3_law(value)  # a row that is not in Table 3.3 fails here, listing the rows, not at run time
+        return value
 
     def params(self) -> OneDofParams:
         return OneDofParams(**table_3_3_law(self.wob_row_kn, self.speed_unit).fields(),
@@ -211,18 +217,14 @@ class OneDofStickSlip:
         return _history_figure(ds, config.window_start_s, "Fig. 4.3(b): 1-DOF model, W_b = 2.19 kN")
 
 
-class TwoDofConfig(Config):
+class TwoDofConfig(OpenLoopRunConfig):
     """Fig. 4.8 / 4.9 setup (SI; the WOB row in kN names the Table 3.3 row of the friction parameters)."""
 
-    duration_s: Positive = 200.0
-    window_start_s: float = pydantic.Field(100.0, ge=0.0)
     zoom_s: tuple[float, float] = (100.0, 110.0)
-    save_step_s: Positive = SAVE_STEP_S
     motor_torque_nm: Positive = OPEN_LOOP_TORQUE
     plant: PlantConfig = PlantConfig()
     calibration_inertias_kgm2: tuple[Positive, ...] = pydantic.Field((1.0, 1.05, 1.1, 1.13, 1.16, 1.2, 1.26),
                                                                       min_length=2)
-    rtol: Positive = 1e-10
 
     @pydantic.field_validator("zoom_s")
     @classmethod
@@ -231,19 +233,9 @@ class TwoDofConfig(Config):
             raise FieldError((), zoom, "a window [start, end] with 0 <= start < end [s]")
         return zoom
 
-    @pydantic.field_validator("calibration_inertias_kgm2")
-    @classmethod
-    def _increasing(cls, inertias: tuple[float, ...]) -> tuple[float, ...]:
-        if any(b <= a for a, b in zip(inertias, inertias[1:])):
-            raise FieldError((), inertias, "increasing inertias > 0 [kg m^2], at least two")
-        return inertias
-
     @pydantic.model_validator(mode="after")
-    def _window_inside(self):
-        start, duration = self.window_start_s, self.duration_s
-        self.require(start < duration, {"window_start_s": f"a time < duration_s = {duration} [s]",
-                                        "duration_s": f"a duration > window_start_s = {start} [s]"})
-        self.require_order("save_step_s", "duration_s", unit="s")
+    def _zoom_inside(self):
+        duration = self.duration_s
         self.require(self.zoom_s[1] <= duration, {
             "zoom_s": f"a window [start, end] [s] ending by duration_s = {duration} [s]",
             "duration_s": f"a duration >= the end of zoom_s, {self.zoom_s[1]} [s]"})
