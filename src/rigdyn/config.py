@@ -211,6 +211,16 @@ def distinct(values: collections.abc.Sequence[Any], what: str) -> Any:
     return values
 
 
+def _ordered_window(window: tuple[float, float]) -> tuple[float, float]:
+    if not 0 <= window[0] < window[1]:
+        raise FieldError((), window, "a window [start, end] with 0 <= start < end [s]")
+    return window
+
+
+TimeWindow = typing.Annotated[tuple[float, float], pydantic.AfterValidator(_ordered_window)]
+"""A time window ``(start, end)`` [s] with ``0 <= start < end``, for a Config field."""
+
+
 def load_toml(path: str | Path) -> dict[str, Any]:
     """Read a TOML file into a dictionary.
 

@@ -25,7 +25,7 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.config import Config, FieldError
+from rigdyn.config import Config, TimeWindow
 from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import PISpeedParams, SlidingModeParams, SoftTorqueParams, window_fields
 from rigdyn.scenarios.base import Quantity, provenance
@@ -63,7 +63,7 @@ class ComparisonConfig(Config):
     duration_s: Positive = 150.0
     switch_on_s: Positive = 30.0
     measure_last_s: Positive = 20.0
-    uncontrolled_window_s: tuple[float, float] = (100.0, 150.0)
+    uncontrolled_window_s: TimeWindow = (100.0, 150.0)
     save_step_s: Positive = SAVE_STEP_S
     plant: PlantConfig = PlantConfig()
     actuator: ActuatorConfig = ActuatorConfig()
@@ -72,13 +72,6 @@ class ComparisonConfig(Config):
     soft_torque: SoftTorqueConfig = SoftTorqueConfig()
     tune_baselines: bool = False
     rtol: Positive = 1e-9
-
-    @pydantic.field_validator("uncontrolled_window_s")
-    @classmethod
-    def _a_window(cls, window: tuple[float, float]) -> tuple[float, float]:
-        if not 0 <= window[0] < window[1]:
-            raise FieldError((), window, "a window [start, end] with 0 <= start < end [s]")
-        return window
 
     @pydantic.model_validator(mode="after")
     def _window_inside(self):

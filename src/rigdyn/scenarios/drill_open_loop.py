@@ -18,7 +18,7 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.config import Config, FieldError
+from rigdyn.config import Config, FieldError, TimeWindow
 from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import SlidingModeParams
 from rigdyn.drillstring.models import OneDofParams, fixed_points_2dof
@@ -220,18 +220,11 @@ class OneDofStickSlip:
 class TwoDofConfig(OpenLoopRunConfig):
     """Fig. 4.8 / 4.9 setup (SI; the WOB row in kN names the Table 3.3 row of the friction parameters)."""
 
-    zoom_s: tuple[float, float] = (100.0, 110.0)
+    zoom_s: TimeWindow = (100.0, 110.0)
     motor_torque_nm: Positive = OPEN_LOOP_TORQUE
     plant: PlantConfig = PlantConfig()
     calibration_inertias_kgm2: tuple[Positive, ...] = pydantic.Field((1.0, 1.05, 1.1, 1.13, 1.16, 1.2, 1.26),
                                                                       min_length=2)
-
-    @pydantic.field_validator("zoom_s")
-    @classmethod
-    def _a_zoom(cls, zoom: tuple[float, float]) -> tuple[float, float]:
-        if not 0 <= zoom[0] < zoom[1]:
-            raise FieldError((), zoom, "a window [start, end] with 0 <= start < end [s]")
-        return zoom
 
     @pydantic.model_validator(mode="after")
     def _zoom_inside(self):

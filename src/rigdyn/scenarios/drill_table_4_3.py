@@ -18,7 +18,7 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.config import Config, FieldError, distinct
+from rigdyn.config import Config, TimeWindow, distinct
 from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import SlidingModeParams
 from rigdyn.drillstring.presets import table_4_3_settings
@@ -36,7 +36,7 @@ class Table43Config(Config):
     duration_s: Positive = 200.0  # cases a and b converge slowly: measure them settled
     switch_on_s: Positive = 30.0
     measure_last_s: Positive = 20.0
-    uncontrolled_window_s: tuple[float, float] = (100.0, 200.0)
+    uncontrolled_window_s: TimeWindow = (100.0, 200.0)
     save_step_s: Positive = SAVE_STEP_S
     plant: PlantConfig = PlantConfig()
     actuator: ActuatorConfig = ActuatorConfig()
@@ -48,13 +48,6 @@ class Table43Config(Config):
     @classmethod
     def _distinct(cls, cases: tuple[str, ...]) -> tuple[str, ...]:
         return distinct(cases, "a Table 4.3 case 'a'-'f'")  # each case is one run, named by its letter
-
-    @pydantic.field_validator("uncontrolled_window_s")
-    @classmethod
-    def _a_window(cls, window: tuple[float, float]) -> tuple[float, float]:
-        if not 0 <= window[0] < window[1]:
-            raise FieldError((), window, "a window [start, end] with 0 <= start < end [s]")
-        return window
 
     @pydantic.model_validator(mode="after")
     def _window_inside(self):
