@@ -30,7 +30,9 @@ Workloads (full size; ``--quick`` shrinks every one to seconds, for CI: nothing 
       90 s at dt = 1 ms.
 
 ``--scaling`` adds W1's throughput at 250 ... 16 000 members and with 1 and 2 threads; ``--compile``
-times ``rigdyn reproduce --quick`` with empty and with warm kernel caches (several minutes).
+times ``rigdyn reproduce --quick`` with empty and with warm kernel caches (several minutes) and the
+README's bouncing-ball example as a script in a first and a second process (``--only ''`` skips the
+workloads).
 """
 
 from __future__ import annotations
@@ -420,7 +422,9 @@ def scaling(size: str, binary: Path | None, work: Path) -> None:
 
 def compile_times() -> None:
     """``rigdyn reproduce --quick`` with empty kernel caches, then again with them warm: the difference
-    is what compiling every kernel the scenarios need costs; the warm run bounds the cache loads."""
+    is what compiling every kernel the scenarios need costs; the warm run bounds the cache loads. Then
+    the README's bouncing-ball example as a script, in two new processes: its kernels are defined in
+    ``__main__``, and the second process loads them from the disk cache."""
     cache = Path(tempfile.mkdtemp(prefix="rigdyn-cache-"))
     env = dict(os.environ, RIGDYN_KERNEL_DIR=str(cache / "kernels"), NUMBA_CACHE_DIR=str(cache / "numba"))
     seconds = []
@@ -435,9 +439,50 @@ def compile_times() -> None:
             print(f"\ncompile times: rigdyn reproduce --quick failed: {proc.stderr.strip().splitlines()[-1:]}")
             break
     else:
-        print(f"\nrigdyn reproduce --quick: cold caches {seconds[0]:.1f} s, warm {seconds[1]:.1f} s; compiling "
-              f"every kernel it needs: {seconds[0] - seconds[1]:.1f} s")
+        print(f"\nrigdyn reproduce --quick on {os.cpu_count()} cores: cold caches {seconds[0]:.1f} s, warm "
+              f"{seconds[1]:.1f} s; compiling every kernel it needs: {seconds[0] - seconds[1]:.1f} s")
     shutil.rmtree(cache, ignore_errors=True)
+    script_times()
+
+
+def readme_example() -> str:
+    """The first Python example of the README (the bouncing ball), timed: the time.time() after its
+    first solve, and the numba compilations of the process."""
+    readme = (HERE.parent / "README.md").read_text(encoding="utf-8")
+    code = readme.split("## The Python API", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+    lines = ["import time", "from numba.core import event", "compiles = event.RecordingListener()",
+             'event.register("numba:compile", compiles)']
+    for line in code.splitlines():
+        lines.append(line)
+        if line.startswith("sol = solve("):
+            lines.append('print("first solve", time.time(), flush=True)')
+    lines.append('print("compiles", sum(1 for _, e in compiles.buffer if e.is_start))')
+    return "\n".join(lines) + "\n"
+
+
+def script_times() -> None:
+    """The README example run as ``python example.py`` twice, each in a new process with the same
+    (first empty) caches: seconds from the start of the process to its first solve."""
+    work = Path(tempfile.mkdtemp(prefix="rigdyn-script-"))
+    env = dict(os.environ, RIGDYN_KERNEL_DIR=str(work / "kernels"), NUMBA_CACHE_DIR=str(work / "numba"))
+    script = work / "example.py"
+    script.write_text(readme_example(), encoding="utf-8")
+    runs = []
+    for _ in ("first", "second"):
+        start = time.time()
+        proc = subprocess.run([sys.executable, str(script)], env=env, cwd=work, capture_output=True, text=True)
+        total = time.time() - start
+        if proc.returncode != 0:
+            print(f"README example as a script failed: {proc.stderr.strip().splitlines()[-1:]}")
+            break
+        found = {line.rsplit(" ", 1)[0]: float(line.rsplit(" ", 1)[1]) for line in proc.stdout.splitlines()
+                 if line.startswith(("first solve ", "compiles "))}
+        runs.append((found["first solve"] - start, total, int(found["compiles"])))
+    else:
+        print("README example as a script (kernels in __main__): " + "; ".join(
+            f"{which} process: first solve after {first:.2f} s, done after {total:.1f} s, {n} numba compilations"
+            for which, (first, total, n) in zip(("first", "second"), runs)))
+    shutil.rmtree(work, ignore_errors=True)
 
 
 def main() -> int:
@@ -447,7 +492,8 @@ def main() -> int:
     parser.add_argument("--workers", type=int, default=None, help="threads (default: numba's, all cores)")
     parser.add_argument("--json", type=Path, default=None, help="also write every measurement here")
     parser.add_argument("--scaling", action="store_true", help="W1 against members and threads")
-    parser.add_argument("--compile", action="store_true", help="time rigdyn reproduce --quick cold and warm")
+    parser.add_argument("--compile", action="store_true",
+                        help="time rigdyn reproduce --quick cold and warm, and the README example as a script")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     parser.add_argument("--size", default="full", help=argparse.SUPPRESS)
     parser.add_argument("--members", type=int, help=argparse.SUPPRESS)

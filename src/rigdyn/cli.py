@@ -23,7 +23,8 @@ from tqdm import tqdm
 
 from rigdyn.config import MISSING, Config, config_error, load_toml
 from rigdyn.errors import ConfigError
-from rigdyn.execute import Execution, ExecutorChoice, check_out_folder, run_scenario
+from rigdyn.execute import Execution, ExecutorChoice, LocalExecutor, check_out_folder, run_scenario
+from rigdyn.execute.ahead import RunAhead
 from rigdyn.report import build_summary, scenario_entry, write_html, write_summary
 from rigdyn.report.summary import verdict_counts
 from rigdyn.report.verdicts import differences, expected_verdicts, verdicts
@@ -260,6 +261,9 @@ def _run_scenarios(
 
     The entries of an earlier run of the same sizes in ``out`` stay in the summary and the report beside
     the ones run now, so that reproducing one scenario into a full output folder replaces that one alone.
+    With a local executor, scenarios that have not run since the code changed run ahead in worker
+    processes (:mod:`rigdyn.execute.ahead`): a cold kernel cache then compiles on every core, and they
+    are taken, and their lines printed, as they are done.
     """
     import matplotlib
 
@@ -269,10 +273,17 @@ def _run_scenarios(
     for scenario, _ in jobs:  # a scenario run now is no longer reported from the earlier run
         entries.pop(scenario.id, None)
     _write_reports(entries, out, quick)
-    with tqdm(jobs, desc="scenarios", unit="scenario", file=sys.stderr, disable=None) as bar:
+    with _run_ahead(jobs, out, workers, execution, quick) as ahead, \
+            tqdm(ahead.in_turn(jobs), total=len(jobs), desc="scenarios", unit="scenario", file=sys.stderr,
+                 disable=None) as bar:
         for scenario, configure in bar:
             bar.set_postfix_str(scenario.id)
-            entries[scenario.id] = ran[scenario.id] = _run_one(scenario, configure, out, workers, execution)
+            entries[scenario.id] = ran[scenario.id] = _run_one(scenario, configure, out, workers, execution, ahead)
+            if ran[scenario.id]["status"] == "ok":
+                ahead.record(scenario)
+            # the command's order, whichever scenario was done first
+            entries = {**{k: v for k, v in entries.items() if k not in ran},
+                       **{s.id: ran[s.id] for s, _ in jobs if s.id in ran}}
             _write_reports(entries, out, quick)
             tqdm.write(_result_line(scenario.id, ran[scenario.id], out), file=sys.stdout)
     tqdm.write(f"all {len(ran)} scenarios run: {_counts_line(verdict_counts(ran))}", file=sys.stdout)
@@ -281,6 +292,22 @@ def _run_scenarios(
                    f"{_counts_line(verdict_counts(entries))}", file=sys.stdout)
     failed = any(entry["status"] != "ok" for entry in ran.values())
     return EXIT_FAILED if failed else 0
+
+
+def _run_ahead(
+    jobs: list[tuple[Scenario, Callable[[], Config]]], out: Path, workers: int, execution: Execution | None,
+    quick: bool,
+) -> RunAhead:
+    """The worker processes that run the scenarios ahead: none for a non-local executor."""
+    ahead = []
+    if execution is not None and isinstance(execution.executor, LocalExecutor):
+        for scenario, configure in jobs:
+            try:
+                ahead.append((scenario, configure()))
+            except Exception:  # noqa: BLE001 - reported when the scenario runs
+                continue
+    return RunAhead(ahead, workers=workers, out=out, quick=quick,
+                    chunk_size=execution.chunk_size if execution else None)
 
 
 def _earlier_entries(out: Path, quick: bool) -> dict[str, dict[str, Any]]:
@@ -297,18 +324,24 @@ def _earlier_entries(out: Path, quick: bool) -> dict[str, dict[str, Any]]:
 
 def _run_one(
     scenario: Scenario, configure: Callable[[], Config], out: Path, workers: int,
-    execution: Execution | None = None,
+    execution: Execution | None = None, ahead: RunAhead | None = None,
 ) -> dict[str, Any]:
-    """Run one scenario and write its files; any exception makes it a failed entry."""
+    """Run one scenario (or take its Dataset from ``ahead``) and write its files; any exception makes it a
+    failed entry."""
     from matplotlib import pyplot as plt
 
     files = {suffix: out / f"{scenario.id}{suffix}" for suffix in (".nc", ".png", ".traceback.txt")}
     for path in files.values():  # outputs of an earlier run must not pass for this one's
         path.unlink(missing_ok=True)
+    done = ahead.take(scenario.id) if ahead is not None else None
+    ran = 0.0 if done is None else done[1]  # its run time in a worker
     start = time.perf_counter()
     figure = None
     try:
-        ds = run_scenario(scenario, configure(), workers=workers, execution=execution)
+        if done is None:
+            ds = run_scenario(scenario, configure(), workers=workers, execution=execution)
+        else:
+            ds = done[0]
         check_dataset(ds)
         # Written before it is analysed, so that a failing metric or plot never costs the computed data.
         ds = ds.assign_attrs(scenario=scenario.id, title=scenario.title)
@@ -322,11 +355,11 @@ def _run_one(
     except Exception as error:
         files[".traceback.txt"].write_text(traceback.format_exc(), encoding="utf-8")
         message = f"{type(error).__name__}: {error}"
-        return scenario_entry(scenario.title, time.perf_counter() - start, error=message)
+        return scenario_entry(scenario.title, ran + time.perf_counter() - start, error=message)
     finally:
         if figure is not None:
             plt.close(figure)  # figures made through pyplot stay alive until closed
-    return scenario_entry(scenario.title, time.perf_counter() - start, quantities)
+    return scenario_entry(scenario.title, ran + time.perf_counter() - start, quantities)
 
 
 def _write_reports(entries: dict[str, dict[str, Any]], out: Path, quick: bool) -> None:
