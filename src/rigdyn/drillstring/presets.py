@@ -2,7 +2,7 @@
 
 The tables are CSV files in ``rigdyn/data`` whose leading ``#`` lines state their provenance. The
 BHA inertias are not given in the thesis: they are inferred from the reported frequencies
-(``shared/spec/drillstring.md``) and marked as such; a user sets their own.
+(``docs/readings.md``) and marked as such; a user sets their own.
 """
 
 from __future__ import annotations

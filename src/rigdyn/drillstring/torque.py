@@ -14,7 +14,7 @@ divided by x^3), so below :data:`SERIES_THRESHOLD` the series is summed instead;
 T_dr(0+) = T_cf.
 
 **Speed unit.** Table 3.3 was fitted with the bit speed in rpm, but chapter 4 evaluates the same
-numbers with the speed in rad/s (see ``shared/spec/drillstring.md``). A :class:`TorqueLaw` therefore
+numbers with the speed in rad/s (see ``docs/readings.md``). A :class:`TorqueLaw` therefore
 carries the speed unit its lambda_d and lambda_str refer to; every function here takes the speed in
 rad/s (SI) and converts it to that unit before applying the law.
 """

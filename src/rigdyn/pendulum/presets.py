@@ -1,6 +1,6 @@
 """Thesis parameter sets of the pendulum rig (chapter 6) and the controllers as the spec reads them.
 
-Values the thesis does not print come from the spec (``spec/pendulum.md``): damping gamma = 0.03 for
+Values the thesis does not print come from the spec (``docs/readings.md``): damping gamma = 0.03 for
 the harmonic studies and 0.01 for the basins and waves, motor limit |u| <= 0.3, 1 ms hold, gains
 k = 0.3 (bang-bang, velocity comparison) and k = 0.1 (time-delayed feedback).
 """

@@ -2,7 +2,7 @@
 
 Both start from rest and are measured on the settled response (default 100-200 s). The Table 3.3
 parameters are read with the bit speed in rad/s (the reading in which these figures reproduce, see
-``shared/spec/drillstring.md``); the BHA inertias are not in the thesis and are the spec's inferred
+``docs/readings.md``); the BHA inertias are not in the thesis and are the spec's inferred
 values (1.62 kg m^2 with 16 disks, 1.13 kg m^2 with 12 disks). Thesis numbers: the dominant frequency
 of the bit speed, 0.545 Hz (Fig. 4.3) and 0.49 Hz (Fig. 4.8, top and bit); the rest of the figures is
 checked against their axes only.

@@ -2,7 +2,7 @@
 
 The law of Eq. 3.1 with the Table 3.3 parameters, read with the bit speed in rpm (the reading in
 which the curves fall at low speed, pass a minimum and rise again, as Fig. 3.18 shows; chapter 4
-reads the same numbers in rad/s, see ``shared/spec/drillstring.md``). Checks: the closed form against
+reads the same numbers in rad/s, see ``docs/readings.md``). Checks: the closed form against
 adaptive quadrature of Eq. A.1 and its continuity at 0+. Beyond the figure, the law is fitted to the
 raw Tables 3.1 and 3.2 (one fit per WOB level, with standard errors), as a user would fit their own.
 """
