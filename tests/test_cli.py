@@ -285,3 +285,22 @@ def test_console_script_prints_no_traceback(tmp_path: Path) -> None:
     )
     assert done.returncode == 2
     assert done.stderr == "rigdyn: error: --workers: got 0; allowed: an integer >= 1\n"
+
+
+def test_version_is_the_package_version() -> None:
+    result = invoke("--version")
+    assert result.exit_code == 0
+    assert result.stdout == f"rigdyn {rigdyn.__version__}\n"
+
+
+def test_list_and_version_import_no_rig_and_no_numerics() -> None:
+    # In a fresh process: listing reads the packaged index, so none of the seconds-long imports happen.
+    probe = ("import sys; from rigdyn.cli import cli; cli.main(['list'], standalone_mode=False); "
+             "cli.main(['--version'], standalone_mode=False); "
+             "print(sorted(m for m in ('numba', 'xarray', 'matplotlib', 'scipy', 'numpy', "
+             "'rigdyn.drillstring', 'rigdyn.rotor', 'rigdyn.pendulum') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert lines[0].startswith("fig3.18 ") and lines[-1] == "[]", lines
+    assert f"rigdyn {rigdyn.__version__}" in lines

@@ -257,3 +257,21 @@ def test_check_dataset_names_what_is_missing() -> None:
         check_dataset(_dataset(params={"k": 1.0}))
     with pytest.raises(ValueError, match="'converged' is a bool"):
         check_dataset(_dataset(converged=True))
+
+
+def test_the_index_restates_the_registered_scenarios() -> None:
+    # rigdyn list reads the index without importing the rigs: it must say what the modules register.
+    from rigdyn.scenarios._index import SCENARIOS
+
+    registered = tuple((s.id, type(s).__module__.rsplit(".", 1)[-1], s.title) for s in registry.all_scenarios())
+    table = "\n".join(f"    ({i!r}, {m!r},\n     {t!r})," for i, m, t in registered)
+    assert sorted(registered) == sorted(SCENARIOS), f"paste into rigdyn/scenarios/_index.py:\n{table}"
+    assert registry.listing() == [(i, t) for i, _, t in SCENARIOS]
+
+
+def test_get_imports_the_one_rig_it_needs() -> None:
+    probe = ("import sys; from rigdyn.scenarios import registry; registry.get('table4.1'); "
+             "print(sorted(m for m in ('rigdyn.rotor', 'rigdyn.pendulum', 'rigdyn.waves') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"

@@ -14,11 +14,31 @@ The public API::
 
 __version__ = "0.1.0"
 
-from rigdyn.core.closed_loop import Actuator, Controller, Sensor, closed_loop  # noqa: E402
-from rigdyn.core.system import Delay, Guard, Mode, Params, System, Variable  # noqa: E402
-from rigdyn.errors import ConfigError, Status  # noqa: E402
-from rigdyn.integrate.ensemble import simulate_ensemble  # noqa: E402
-from rigdyn.integrate.solve import solve  # noqa: E402
+import importlib
+
+# Where each public name lives; imported on first use, so that `rigdyn --version` or `rigdyn list`
+# does not pay for numba and xarray.
+_PUBLIC = {
+    "Actuator": "rigdyn.core.closed_loop", "Controller": "rigdyn.core.closed_loop",
+    "Sensor": "rigdyn.core.closed_loop", "closed_loop": "rigdyn.core.closed_loop",
+    "Delay": "rigdyn.core.system", "Guard": "rigdyn.core.system", "Mode": "rigdyn.core.system",
+    "Params": "rigdyn.core.system", "System": "rigdyn.core.system", "Variable": "rigdyn.core.system",
+    "ConfigError": "rigdyn.errors", "Status": "rigdyn.errors",
+    "simulate_ensemble": "rigdyn.integrate.ensemble", "solve": "rigdyn.integrate.solve",
+}
+
+
+def __getattr__(name: str):
+    if name not in _PUBLIC:
+        raise AttributeError(f"module 'rigdyn' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_PUBLIC[name]), name)
+    globals()[name] = value  # later lookups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_PUBLIC))
+
 
 __all__ = [
     "Actuator", "ConfigError", "Controller", "Delay", "Guard", "Mode", "Params", "Sensor", "Status",

@@ -15,21 +15,23 @@ import time
 import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import click
 import pydantic
 from tqdm import tqdm
 
-from rigdyn.config import MISSING, Config, config_error, load_toml
+from rigdyn import __version__
 from rigdyn.errors import ConfigError
-from rigdyn.execute import Execution, ExecutorChoice, LocalExecutor, check_out_folder, run_scenario
-from rigdyn.execute.ahead import RunAhead
-from rigdyn.report import build_summary, scenario_entry, write_html, write_summary
-from rigdyn.report.summary import verdict_counts
-from rigdyn.report.verdicts import differences, expected_verdicts, verdicts
 from rigdyn.scenarios import registry
-from rigdyn.scenarios.base import Quantity, Scenario, check_dataset
+
+# The rest of rigdyn (numba, xarray, matplotlib: seconds to import) is imported by the commands that
+# use it, so that `rigdyn list`, `rigdyn show` and `--help` answer at once.
+if TYPE_CHECKING:
+    from rigdyn.config import Config
+    from rigdyn.execute import Execution
+    from rigdyn.execute.ahead import RunAhead
+    from rigdyn.scenarios.base import Scenario
 
 __all__ = ["cli", "main"]
 
@@ -67,6 +69,8 @@ class _Rigdyn(click.Group):
         except ConfigError as error:
             code = _fail(str(error), EXIT_USAGE)
         except pydantic.ValidationError as error:
+            from rigdyn.config import config_error
+
             code = _fail(str(config_error(error)), EXIT_USAGE)
         except click.Abort:
             code = _fail("interrupted", EXIT_INTERRUPTED)
@@ -87,14 +91,16 @@ class _Validated(click.ParamType):
 
     def __init__(self, annotation: Any, name: str):
         self.annotation, self.name = annotation, name
-        self._adapter: pydantic.TypeAdapter[Any] = pydantic.TypeAdapter(annotation)
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        from rigdyn.config import config_error
+
+        adapter: pydantic.TypeAdapter[Any] = pydantic.TypeAdapter(self.annotation)
         # Command line text is read as JSON so that "0" is reported as the number 0.
         try:
             if isinstance(value, str):
-                return self._adapter.validate_json(value)
-            return self._adapter.validate_python(value)
+                return adapter.validate_json(value)
+            return adapter.validate_python(value)
         except pydantic.ValidationError as error:
             option = max(param.opts, key=len) if param is not None else self.name
             raise config_error(error, self.annotation, prefix=option) from None
@@ -157,6 +163,7 @@ def _progress_line(line: str) -> None:
 
 
 @click.group(cls=_Rigdyn, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, "--version", prog_name="rigdyn", message="%(prog)s %(version)s")
 def cli() -> None:
     """Reproduce the figures and tables of the thesis, or run your own scenario."""
 
@@ -164,12 +171,12 @@ def cli() -> None:
 @cli.command(name="list")
 def list_() -> None:
     """List the scenarios: id and title."""
-    scenarios = registry.all_scenarios()
+    scenarios = registry.listing()
     if not scenarios:
         click.echo("no scenarios are registered", err=True)
-    width = max((len(s.id) for s in scenarios), default=0)
-    for scenario in scenarios:
-        click.echo(f"{scenario.id:<{width}}  {scenario.title}")
+    width = max((len(id_) for id_, _ in scenarios), default=0)
+    for id_, title in scenarios:
+        click.echo(f"{id_:<{width}}  {title}")
 
 
 @cli.command()
@@ -190,6 +197,9 @@ def reproduce(
     --strict, every verdict is compared with the expectations shipped with rigdyn
     (rigdyn/data/expected_verdicts.json) and each difference is printed.
     """
+    from rigdyn.execute import ExecutorChoice, check_out_folder
+    from rigdyn.report.verdicts import differences, expected_verdicts, verdicts
+
     # Every id is checked before anything runs: a typo must not cost the scenarios before it.
     scenarios = [registry.get(id_) for id_ in dict.fromkeys(ids)] if ids else registry.all_scenarios()
     jobs = [(s, s.quick_config if quick else s.Config) for s in scenarios]
@@ -223,6 +233,9 @@ def run(
     The file names `scenario = "<id>"` and sets that scenario's config fields (tables for nested
     ones); it writes what `reproduce` writes.
     """
+    from rigdyn.config import MISSING, load_toml
+    from rigdyn.execute import ExecutorChoice, check_out_folder
+
     data = load_toml(config_file)
     id_ = data.pop("scenario", MISSING)
     if not isinstance(id_, str):
@@ -267,6 +280,8 @@ def _run_scenarios(
     """
     import matplotlib
 
+    from rigdyn.report.summary import verdict_counts
+
     matplotlib.use("agg")  # a batch job draws to files, never to a window
     entries = _earlier_entries(out, quick)
     ran: dict[str, dict[str, Any]] = {}
@@ -299,6 +314,9 @@ def _run_ahead(
     quick: bool,
 ) -> RunAhead:
     """The worker processes that run the scenarios ahead: none for a non-local executor."""
+    from rigdyn.execute import LocalExecutor
+    from rigdyn.execute.ahead import RunAhead
+
     ahead = []
     if execution is not None and isinstance(execution.executor, LocalExecutor):
         for scenario, configure in jobs:
@@ -329,6 +347,10 @@ def _run_one(
     """Run one scenario (or take its Dataset from ``ahead``) and write its files; any exception makes it a
     failed entry."""
     from matplotlib import pyplot as plt
+
+    from rigdyn.execute import run_scenario
+    from rigdyn.report import scenario_entry
+    from rigdyn.scenarios.base import Quantity, check_dataset
 
     files = {suffix: out / f"{scenario.id}{suffix}" for suffix in (".nc", ".png", ".traceback.txt")}
     for path in files.values():  # outputs of an earlier run must not pass for this one's
@@ -363,6 +385,8 @@ def _run_one(
 
 
 def _write_reports(entries: dict[str, dict[str, Any]], out: Path, quick: bool) -> None:
+    from rigdyn.report import build_summary, write_html, write_summary
+
     summary = build_summary(entries, quick=quick)
     write_summary(summary, out / "summary.json")
     write_html(summary, out)
@@ -372,6 +396,8 @@ def _result_line(id_: str, entry: dict[str, Any], out: Path) -> str:
     if entry["status"] != "ok":
         where = out / f"{id_}.traceback.txt"
         return f"{id_}: failed after {entry['seconds']:.1f} s: {entry['error']} (traceback in {where})"
+    from rigdyn.report.summary import verdict_counts
+
     return f"{id_}: {_counts_line(verdict_counts({id_: entry}))} ({entry['seconds']:.1f} s)"
 
 

@@ -15,18 +15,21 @@ from __future__ import annotations
 import importlib
 import pkgutil
 import re
-from typing import TypeVar
+from typing import TYPE_CHECKING, TypeVar
 
 import rigdyn.scenarios
-from rigdyn.config import Config
 from rigdyn.errors import ConfigError
-from rigdyn.scenarios.base import Scenario
+from rigdyn.scenarios._index import SCENARIOS as INDEX
 
-__all__ = ["all_scenarios", "get", "register", "unregister"]
+if TYPE_CHECKING:  # imported where used: listing the scenarios must not import pydantic and numpy
+    from rigdyn.scenarios.base import Scenario
+
+__all__ = ["all_scenarios", "get", "listing", "register", "unregister"]
 
 _SKIP = {"base", "registry"}
 _SCENARIOS: dict[str, Scenario] = {}
 _discovered = False
+_MODULES = {id_: module for id_, module, _ in INDEX}
 
 T = TypeVar("T")
 
@@ -51,6 +54,9 @@ def register(scenario: T) -> T:
     ValueError
         If another scenario already has its id.
     """
+    from rigdyn.config import Config
+    from rigdyn.scenarios.base import Scenario
+
     instance = scenario() if isinstance(scenario, type) else scenario
     if not isinstance(instance, Scenario):
         needed = ["id", "title", "Config", "quick_config", "run", "metrics", "plot"]
@@ -101,22 +107,37 @@ def get(id: str) -> Scenario:
     ConfigError
         Listing the known ids when ``id`` is not one of them.
     """
-    _discover()
+    if id not in _SCENARIOS and not _discovered and id in _MODULES:
+        _import(_MODULES[id])  # that rig alone: the others stay unimported
     if id not in _SCENARIOS:
-        raise ConfigError("scenario", id, "one of " + (", ".join(_SCENARIOS) or "(none registered)"))
+        _discover()
+    if id not in _SCENARIOS:
+        raise ConfigError("scenario", id, "one of " + (", ".join(s.id for s in all_scenarios()) or "(none registered)"))
     return _SCENARIOS[id]
 
 
 def all_scenarios() -> list[Scenario]:
-    """Return every registered scenario, in registration order.
+    """Return every registered scenario: the packaged ones in thesis order, then any others in
+    registration order.
 
     Returns
     -------
     list[Scenario]
-        The scenarios; modules are imported in natural order of their names (fig4_3 before fig10_1).
+        The scenarios.
     """
     _discover()
-    return list(_SCENARIOS.values())
+    order = {id_: i for i, (id_, _, _) in enumerate(INDEX)}
+    return sorted(_SCENARIOS.values(), key=lambda s: order.get(s.id, len(order)))
+
+
+def listing() -> list[tuple[str, str]]:
+    """(id, title) of every scenario, as :func:`all_scenarios` orders them, without importing a rig
+    module that is not imported yet (the packaged scenarios are read from the index)."""
+    if _discovered:
+        return [(s.id, s.title) for s in all_scenarios()]
+    packaged = [(id_, title) for id_, _, title in INDEX]
+    known = {id_ for id_, _ in packaged}
+    return packaged + [(s.id, s.title) for s in _SCENARIOS.values() if s.id not in known]
 
 
 def _discover() -> None:
@@ -129,10 +150,14 @@ def _discover() -> None:
     try:
         for name in sorted(names, key=_natural):
             if name not in _SKIP and not name.startswith("_"):
-                importlib.import_module(f"{rigdyn.scenarios.__name__}.{name}")
+                _import(name)
     except BaseException:
         _discovered = False  # a broken module is reported again on the next call, not hidden
         raise
+
+
+def _import(module: str) -> None:
+    importlib.import_module(f"{rigdyn.scenarios.__name__}.{module}")
 
 
 def _natural(name: str) -> list[int | str]:
