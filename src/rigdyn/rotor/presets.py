@@ -10,6 +10,7 @@ from rigdyn.rotor.model import RotorParams
 
 TABLE_5_2 = "table_5_2_rotor_parameters.csv"
 TABLE_5_3 = "table_5_3_rotor_response_windows.csv"
+TABLE_5_1 = "table_5_1_rotor_experiments.csv"
 
 
 def read_table(name: str) -> list[dict[str, str]]:
@@ -32,3 +33,18 @@ def table_5_3_windows() -> dict[str, dict[str, float]]:
     """Thesis Table 5.3: response -> {numerical_from, numerical_to, experimental_from, ...} [rad/s]."""
     return {row["response"]: {k: float(v) for k, v in row.items() if k != "response"}
             for row in read_table(TABLE_5_3)}
+
+
+def table_5_1_experiments() -> dict[str, dict[str, float | str]]:
+    """Thesis Table 5.1: figure -> {sweep, point, added_mass_kg [kg], radius_m [m], imbalance_kgm [kg m]}.
+
+    The imbalance of each condition is its added mass at ``radius_m`` (0.025 m, the printed products:
+    20.7 g * 0.025 m = 517.5e-6 kg m); ``point`` (A or B) is where the rig measured the rotor's motion.
+    """
+    out: dict[str, dict[str, float | str]] = {}
+    for row in read_table(TABLE_5_1):
+        # the printed values to 9 digits (g -> kg and the quotient are not exact in binary)
+        mass, imbalance = float(f"{float(row['added_mass_g']) / 1000.0:.9g}"), float(row["imbalance_kgm"])
+        out[row["figure"]] = {"sweep": row["sweep"], "point": row["point"], "added_mass_kg": mass,
+                              "radius_m": float(f"{imbalance / mass:.9g}"), "imbalance_kgm": imbalance}
+    return out

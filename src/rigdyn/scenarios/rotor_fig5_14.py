@@ -23,11 +23,12 @@ from rigdyn.config import Config, FieldError
 from rigdyn.core.system import Variable
 from rigdyn.integrate.solve import solve
 from rigdyn.plots import rotor as rplot
-from rigdyn.rotor import contact_observables, jeffcott_rotor, linear_steady_state, table_5_2, table_5_3_windows
-from rigdyn.rotor.linear import grazing_frequency
+from rigdyn.core.system import Params
+from rigdyn.rotor import contact_observables, jeffcott_rotor, linear_steady_state, table_5_3_windows
 from rigdyn.rotor.model import SEPARATION_RULES
 from rigdyn.rotor.twin import ROTOR_TWIN
 from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.rotor_common import EXPERIMENTS, RULES, RotorScenarioConfig, grazing_speed, rig_differences
 from rigdyn.scenarios.registry import register
 
 VELOCITY_SCALE_OMEGA = 80.0  # [rad/s]: velocities are compared in units of gamma * 80 rad/s
@@ -37,7 +38,6 @@ OBSERVABLES = Observables(contact_observables, (
     Variable("contact_force", "N", "normal contact force <F_s, N>"),
     Variable("support_deflection", "m", "snubber ring support deflection |s|"),
 ))
-RULES = {"free": 0.0, "contact": 1.0}
 UPWARD_SEQUENCE = ("no impact", "period-3 impacting", "period-2 impacting", "period-1 impacting")
 
 
@@ -113,7 +113,7 @@ def sweeps_dataset(results: dict[str, SweepResult]) -> xr.Dataset:
 
 
 def run_sweeps(config, omegas: np.ndarray, directions: str, workers: int) -> dict[str, SweepResult]:
-    params = table_5_2(phi0=config.phi0, separation_rule=RULES[config.separation_rule])
+    params = config.rotor_params()
     system = jeffcott_rotor(params)
     kw = dict(unit="rad/s", options=config.sweep.options(params.gamma), observables=OBSERVABLES,
               n_ranges=config.n_ranges, lead_in=config.lead_in, workers=workers)
@@ -165,15 +165,90 @@ def local_step(omega: np.ndarray, value: float) -> float:
 
 
 def _settings_attrs(config) -> dict:
-    return {"phi0_rad": config.phi0, "separation_rule": SEPARATION_RULES[RULES[config.separation_rule]]}
+    attrs = {"phi0_rad": config.phi0, "separation_rule": SEPARATION_RULES[RULES[config.separation_rule]]}
+    if config.experiment is not None:
+        attrs["experiment"] = f"Table 5.1, Fig. {config.experiment}"
+    return attrs
 
 
-class Table53Config(Config):
-    """Thesis Table 5.3: upward and downward sweeps of the spin speed [rad/s]."""
+def rig_note(config: RotorScenarioConfig) -> str | None:
+    """Why a thesis model number need not hold for this config's rig (None for the Table 5.2 rig)."""
+    changed = rig_differences(config)
+    if not changed:
+        return None
+    return ("the rig is not Table 5.2's (" + ", ".join(changed) + "): the thesis' number is of the Table 5.2 rig, "
+            "shown for reference")
+
+
+EXPERIMENT_STEP = 2 * math.pi * 0.1  # the rig's sweep step, 0.1 Hz of motor frequency [rad/s], Table 5.1
+EXPERIMENT_REASON = ("the rig's 0.1 Hz motor-frequency step (0.63 rad/s, Table 5.1) plus the model sweep's step there "
+                     "plus half the printed last digit")
+EXPERIMENT_COLUMN = "5.8a"  # the reading: Table 5.3's experimental column is of the 477.5e-6 kg m upward sweeps
+
+
+def experiment_quantities(config, omega: np.ndarray, found: dict[str, Window | None],
+                          thesis: dict[str, dict[str, float]]) -> dict[str, Quantity]:
+    """The model's upward windows at a Table 5.1 experiment's imbalance against Table 5.3's experimental column.
+
+    The column is read as the 477.5e-6 kg m experiments (Figs 5.7a/5.8a, upward; ``docs/your-rig.md``):
+    for those the comparison is a prediction; for the other conditions of Table 5.1 the column is of another
+    imbalance and the numbers stand side by side, not comparable. What is expected to match is the order of
+    the responses; the window ends are not: the thesis' model reproduces its numerical column with
+    m rho = 9.5e-4 kg m (Table 5.2), about twice the imbalance of any experiment.
+    """
+    row = EXPERIMENTS[config.experiment]
+    rig = config.rig()
+    same = math.isclose(row["imbalance_kgm"], EXPERIMENTS[EXPERIMENT_COLUMN]["imbalance_kgm"]) and \
+        row["sweep"].startswith("up")
+    imbalance = rig.imbalance_mass_kg * rig.imbalance_radius_m
+    limit = (f"a model limit: at the experiment's imbalance m rho = {imbalance:.4g} kg m the Table 5.2 model does not "
+             "reproduce the rig's windows; the thesis' own model column uses m rho = 9.5e-4 kg m (Table 5.2), about "
+             "twice any imbalance of Table 5.1, so Table 5.2's estimated parameters do not carry over to the "
+             "measured imbalance")
+    other = (f"Table 5.3's experimental column is read as the {EXPERIMENTS[EXPERIMENT_COLUMN]['imbalance_kgm']:.4g} "
+             f"kg m upward sweeps (Figs 5.7a/5.8a); Fig. {config.experiment} ({row['sweep']}, m rho = "
+             f"{row['imbalance_kgm']:.4g} kg m, point {row['point']}) is another experiment: shown beside it")
+    ends = {"no_impact_to": ("no impact", "last", "experimental_to"),
+            "period3_from": ("period-3 impacting", "before", "experimental_from"),
+            "period3_to": ("period-3 impacting", "last", "experimental_to"),
+            "period2_from": ("period-2 impacting", "before", "experimental_from"),
+            "period2_to": ("period-2 impacting", "last", "experimental_to"),
+            "period1_from": ("period-1 impacting", "before", "experimental_from"),
+            "period1_to": ("period-1 impacting", "last", "experimental_to")}
+    out: dict[str, Quantity] = {}
+    for name, (label, end, column) in ends.items():
+        value = thesis[label][column]
+        w = found[label]
+        got = getattr(w, end) if w is not None else math.nan
+        key = f"experiment_{name}_rad_s"
+        if not same:
+            out[key] = Quantity(value, got, "rad/s", None, basis="not comparable", explanation=other)
+            continue
+        tolerance = EXPERIMENT_STEP + local_step(omega, value) + THESIS_DIGIT
+        ok = abs(got - value) <= tolerance
+        why = "the sweep did not find this window" if not math.isfinite(got) else \
+            f"{limit}: {got - value:+.2f} rad/s from the rig's end"
+        out[key] = Quantity(value, got, "rad/s", tolerance, basis="predicted", tolerance_reason=EXPERIMENT_REASON,
+                            claim=f"Table 5.3, experimental column: {label}",
+                            explanation=None if ok else why)
+    order = all(found[label] is not None for label in UPWARD_SEQUENCE)
+    out["experiment_response_sequence"] = Quantity(
+        None, float(sum(found[label] is not None for label in UPWARD_SEQUENCE)), "1", None, ok=order,
+        claim="at the experiment's imbalance the upward sweep passes through the rig's sequence of responses "
+              "(no impact, period-3, period-2, period-1 impacting; value: how many of the four were found)",
+        explanation=None if order else "a model result: the sweep's range or the model at this imbalance lacks a "
+                                       "window of the rig's sequence")
+    return out
+
+
+class Table53Config(RotorScenarioConfig):
+    """Thesis Table 5.3: upward and downward sweeps of the spin speed [rad/s] of the rig in ``rotor``.
+
+    With ``experiment`` (a Table 5.1 condition) the model runs at that experiment's imbalance and its window
+    ends are also compared with the experimental column of Table 5.3.
+    """
 
     segments: tuple[tuple[float, float, float], ...] = ((70.0, 80.0, 0.05), (80.0, 87.0, 0.01), (87.0, 90.0, 0.05))
-    phi0: float = 0.0
-    separation_rule: Literal["free", "contact"] = "free"
     sweep: SweepSettings = SweepSettings()
     n_ranges: int = pydantic.Field(1, ge=1)
     lead_in: int = pydantic.Field(10, ge=0)
@@ -189,6 +264,10 @@ class Table53Config(Config):
                                  "stop - start [rad/s]")
         return value
 
+    def model_parameters(self) -> dict[str, Params]:
+        """The parameter sets the run uses: the rig at the sweep's first speed."""
+        return {"rotor": self.rotor_params(omega=float(grid(self.segments)[0]))}
+
 
 @register
 class Table53:
@@ -203,9 +282,9 @@ class Table53:
     def run(self, config: Table53Config, *, workers: int) -> xr.Dataset:
         omegas = grid(config.segments)
         ds = sweeps_dataset(run_sweeps(config, omegas, "up-down", workers))
-        params = table_5_2()
-        ds["grazing_frequency"] = xr.Variable((), grazing_frequency(params), {
-            "units": "rad/s", "long_name": "closed-form grazing frequency of the no-contact orbit"})
+        w_g = grazing_speed(config.rig().params())
+        ds["grazing_frequency"] = xr.Variable((), math.nan if w_g is None else w_g, {
+            "units": "rad/s", "long_name": "closed-form grazing frequency of the no-contact orbit (NaN: none)"})
         ds.attrs = provenance(config) | _settings_attrs(config) | {
             "lyapunov_threshold": config.sweep.lyapunov_threshold, "sampling_periods": config.sweep.sampling_periods}
         return ds
@@ -214,6 +293,8 @@ class Table53:
         thesis = table_5_3_windows()
         omega, up = direction_windows(ds, "up")
         found = main_windows(up, UPWARD_SEQUENCE)
+        config = Table53Config.model_validate_json(ds.attrs["config"]) if "config" in ds.attrs else Table53Config()
+        note = rig_note(config)
         q: dict[str, Quantity] = {}
         ends = {"no_impact_to": ("no impact", "last", thesis["no impact"]["numerical_to"]),
                 "period3_from": ("period-3 impacting", "before", thesis["period-3 impacting"]["numerical_from"]),
@@ -226,10 +307,12 @@ class Table53:
             w = found[label]
             got = getattr(w, end) if w is not None else math.nan
             tolerance = local_step(omega, value) + THESIS_DIGIT
+            why = None if abs(got - value) <= tolerance else _window_end_why(got, value, local_step(omega, value))
             q[f"{name}_rad_s"] = Quantity(value, got, "rad/s", tolerance, basis="predicted",
                                           tolerance_reason=WINDOW_REASON,
-                                          explanation=None if abs(got - value) <= tolerance else _window_end_why(
-                                              got, value, local_step(omega, value)))
+                                          explanation=why if why is None or note is None else f"{note}; {why}")
+        if config.experiment is not None:
+            q |= experiment_quantities(config, omega, found, thesis)
         q |= self._gap(ds, omega, found, thesis)
         q |= self._impacts_per_orbit(ds, found)
         q |= self._downward(ds)
@@ -359,8 +442,8 @@ class Table53:
         return fig
 
 
-class Fig514Config(Config):
-    """Thesis Fig. 5.14 (model side): upward bifurcation diagram and four panels of orbits."""
+class Fig514Config(RotorScenarioConfig):
+    """Thesis Fig. 5.14 (model side): upward bifurcation diagram and four panels of orbits, of the rig in ``rotor``."""
 
     omega_min: float = pydantic.Field(79.0, gt=0)
     omega_max: float = pydantic.Field(86.0, gt=0)
@@ -368,11 +451,13 @@ class Fig514Config(Config):
     panel_omegas: tuple[pydantic.PositiveFloat, ...] = pydantic.Field((75.51, 82.13, 83.73, 85.10), min_length=1)
     panel_periods: int = pydantic.Field(6, ge=1)
     panel_points_per_period: int = pydantic.Field(200, ge=8)
-    phi0: float = 0.0
-    separation_rule: Literal["free", "contact"] = "free"
     sweep: SweepSettings = SweepSettings()
     n_ranges: int = pydantic.Field(2, ge=1)
     lead_in: int = pydantic.Field(10, ge=0)
+
+    def model_parameters(self) -> dict[str, Params]:
+        """The parameter sets the run uses: the rig at the sweep's first speed."""
+        return {"rotor": self.rotor_params(omega=float(self.omega_min))}
 
     @pydantic.model_validator(mode="after")
     def _above_min(self):
@@ -417,7 +502,7 @@ class Fig514:
     def _panels(config: Fig514Config, result: SweepResult) -> xr.Dataset:
         """Each panel continues from the sweep's state at the nearest lower speed, settles, is classified
         by a one-step sweep, and is then integrated ``panel_periods`` more for the plots."""
-        params = table_5_2(phi0=config.phi0, separation_rule=RULES[config.separation_rule])
+        params = config.rotor_params()
         system = jeffcott_rotor(params)
         options = config.sweep.options(params.gamma)
         n_t = config.panel_periods * config.panel_points_per_period + 1
@@ -455,13 +540,16 @@ class Fig514:
         }, coords={"panel": ("panel", np.array(config.panel_omegas), omega)})
 
     def metrics(self, ds: xr.Dataset) -> dict[str, Quantity]:
+        config = Fig514Config.model_validate_json(ds.attrs["config"]) if "config" in ds.attrs else Fig514Config()
+        note = rig_note(config)
         q = {}
         for i, w in enumerate(ds["panel"].values):
             expected = thesis_label(float(w))
             got = response_label(int(ds["panel_kind"].values[i]), int(ds["panel_period"].values[i]))
             q[f"response_at_{w:.2f}_rad_s".replace(".", "_")] = Quantity(
                 None, float(ds["panel_period"].values[i]), "1", None, ok=got == expected,
-                claim=f"Table 5.3 (numerical) gives '{expected}' at {w:.2f} rad/s; reproduced: '{got}' (value: period)")
+                claim=f"Table 5.3 (numerical) gives '{expected}' at {w:.2f} rad/s; reproduced: '{got}' (value: period)",
+                explanation=None if got == expected else note)
         return q
 
     def plot(self, ds: xr.Dataset) -> matplotlib.figure.Figure:

@@ -8,31 +8,30 @@ its first impact. Both are independent of the thesis' windows, so they check the
 
 from __future__ import annotations
 
-import functools
 import math
-from typing import Literal
 
 import matplotlib.figure
 import numpy as np
 import pydantic
 import xarray as xr
 
-from rigdyn.config import Config, FieldError
+from rigdyn.config import FieldError
+from rigdyn.core.system import Params
 from rigdyn.integrate.solve import solve
 from rigdyn.plots import rotor as rplot
-from rigdyn.rotor import jeffcott_rotor, linear_amplitudes, linear_response, linear_steady_state, table_5_2
-from rigdyn.rotor.linear import grazing_frequency
+from rigdyn.rotor import jeffcott_rotor, linear_amplitudes, linear_response, linear_steady_state
 from rigdyn.scenarios.base import Quantity, provenance
 from rigdyn.scenarios.registry import register
-from rigdyn.scenarios.rotor_fig5_14 import RULES, SweepSettings, _var, grid, run_sweeps, sweeps_dataset
+from rigdyn.scenarios.rotor_common import RotorScenarioConfig, grazing_speed
+from rigdyn.scenarios.rotor_fig5_14 import SweepSettings, _var, grid, rig_note, run_sweeps, sweeps_dataset
 
 RELATIVE_ERROR_CLAIM = 1e-6  # the acceptance level of the issue: closed form within 1e-6 relative
 THESIS_NO_IMPACT_TO = 81.03  # Table 5.3, numerical: no impact for omega <= 81.03 rad/s
 THESIS_DIGIT = 0.005
 
 
-class LinearCheckConfig(Config):
-    """Speeds [rad/s] below grazing to compare with the closed form, and the sweep around grazing."""
+class LinearCheckConfig(RotorScenarioConfig):
+    """Speeds [rad/s] below grazing to compare with the closed form, and the sweep around grazing (rig: ``rotor``)."""
 
     omegas: tuple[pydantic.PositiveFloat, ...] = pydantic.Field((40.0, 60.0, 70.0, 75.51, 80.0, 81.0), min_length=1)
     periods: int = pydantic.Field(50, ge=1)
@@ -41,8 +40,6 @@ class LinearCheckConfig(Config):
     atol: float = pydantic.Field(1e-15, gt=0)
     grazing_window: tuple[float, float] = (-0.2, 0.05)  # sweep from/to around the predicted grazing [rad/s]
     sweep_step: float = pydantic.Field(0.01, gt=0)
-    phi0: float = 0.0
-    separation_rule: Literal["free", "contact"] = "free"
     sweep: SweepSettings = SweepSettings(lyapunov_periods=0)
     n_ranges: int = pydantic.Field(1, ge=1)  # the sweep engine refuses 0 ranges, a negative lead-in
     lead_in: int = pydantic.Field(0, ge=0)
@@ -56,19 +53,28 @@ class LinearCheckConfig(Config):
 
     @pydantic.model_validator(mode="after")
     def _sweep_above_zero(self):
+        w_g = grazing_speed(self.rig().params())
+        if w_g is None:  # the check sweeps through grazing: the rig's orbit must reach the ring
+            raise FieldError(("rotor", "clearance_m"), self.rotor.clearance_m,
+                             "a clearance that the no-contact orbit reaches at some speed (none does up to 4 "
+                             "natural frequencies: a larger imbalance or a smaller clearance)")
         # the sweep runs from the grazing speed + from, rounded down to a multiple of sweep_step
-        lowest = self.sweep_step - _grazing_speed()
+        lowest = self.sweep_step - w_g
         self.require(self.grazing_window[0] >= lowest, {
             "grazing_window": f"a window whose start is >= sweep_step - w_g = {lowest:.6g} [rad/s] (speeds > 0)",
-            "sweep_step": f"a step <= w_g + grazing_window[0] = {_grazing_speed() + self.grazing_window[0]:.6g} "
+            "sweep_step": f"a step <= w_g + grazing_window[0] = {w_g + self.grazing_window[0]:.6g} "
                           "[rad/s]"})
         return self
 
+    def model_parameters(self) -> dict[str, Params]:
+        """The parameter sets the run uses: the rig at the first checked speed."""
+        return {"rotor": self.rotor_params(omega=float(self.omegas[0]))}
 
-@functools.cache
-def _grazing_speed() -> float:
-    """The closed-form grazing speed w_g [rad/s] of Table 5.2 (the unbalance phase does not change it)."""
-    return grazing_frequency(table_5_2())
+
+def _rig_note(ds: xr.Dataset) -> str | None:
+    if "config" not in ds.attrs:
+        return None
+    return rig_note(LinearCheckConfig.model_validate_json(ds.attrs["config"]))
 
 
 @register
@@ -83,7 +89,7 @@ class RotorLinearCheck:
                                                      lyapunov_periods=0, points_per_period=16))
 
     def run(self, config: LinearCheckConfig, *, workers: int) -> xr.Dataset:
-        base = table_5_2(phi0=config.phi0, separation_rule=RULES[config.separation_rule])
+        base = config.rotor_params()
         system = jeffcott_rotor(base)
         errors, amplitudes, ratio = [], [], []
         for w in config.omegas:
@@ -99,7 +105,7 @@ class RotorLinearCheck:
             errors.append(err)
             amplitudes.append((ax, ay))
             ratio.append(float(np.max(np.hypot(sol["x_r"], sol["y_r"]))) / p.gamma)
-        w_g = grazing_frequency(base)
+        w_g = grazing_speed(config.rig().params())
         lo, hi = config.grazing_window
         omegas = grid(((math.floor((w_g + lo) / config.sweep_step) * config.sweep_step,
                         w_g + hi, config.sweep_step),))
@@ -131,7 +137,9 @@ class RotorLinearCheck:
             "grazing_frequency_rad_s": Quantity(THESIS_NO_IMPACT_TO, w_g, "rad/s", step + THESIS_DIGIT, basis="predicted",
                                                 claim="the end of Table 5.3's no-impact window (numerical column)",
                                                 tolerance_reason="the thesis' sweep resolves the window end to its step "
-                                                                 "(taken as ours) plus half the printed last digit"),
+                                                                 "(taken as ours) plus half the printed last digit",
+                                                explanation=None if abs(w_g - THESIS_NO_IMPACT_TO) <= step + THESIS_DIGIT
+                                                else _rig_note(ds)),
             "first_impact_minus_grazing_rad_s": Quantity(
                 None, first - w_g, "rad/s", None, ok=bool(0.0 < first - w_g <= step),
                 claim="the closed-form grazing frequency predicts the sweep's first impacting step "
