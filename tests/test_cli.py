@@ -161,6 +161,10 @@ def test_reproduce_writes_data_figure_summary_and_report(tmp_path: Path) -> None
 def test_a_failing_scenario_is_reported_and_the_others_still_run(tmp_path: Path) -> None:
     result = invoke("reproduce", "--quick", "--out", str(tmp_path))
     assert result.exit_code == 1
+    closing = result.stdout.splitlines()[-3:]  # counts, the slowest scenarios, where the report is
+    assert closing[0] == "all 2 scenarios run, 1 failed (test.broken): predicted 1 of 1 hold, claim 1 of 1 hold"
+    assert closing[1].startswith("slowest: ") and "test.decay" in closing[1] and "test.broken" in closing[1]
+    assert closing[2] == f"report: {tmp_path / 'report.html'}"
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert list(summary["scenarios"]) == ["test.decay", "test.broken"]
     failed = summary["scenarios"]["test.broken"]

@@ -263,7 +263,17 @@ def test_the_index_restates_the_registered_scenarios() -> None:
     # rigdyn list reads the index without importing the rigs: it must say what the modules register.
     from rigdyn.scenarios._index import SCENARIOS
 
-    registered = tuple((s.id, type(s).__module__.rsplit(".", 1)[-1], s.title) for s in registry.all_scenarios())
+    probe = ("import importlib, json, pkgutil, rigdyn.scenarios as s; from rigdyn.scenarios import registry; "
+             "names = sorted((m.name for m in pkgutil.iter_modules(s.__path__) "
+             "if m.name not in ('base', 'registry') and not m.name.startswith('_')), key=registry._natural); "
+             "found = []\n"
+             "for name in names:\n"
+             "    before = set(registry._SCENARIOS); importlib.import_module('rigdyn.scenarios.' + name)\n"
+             "    found += [(i, name, registry._SCENARIOS[i].title) for i in registry._SCENARIOS if i not in before]\n"
+             "print(json.dumps(found))")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    registered = [tuple(entry) for entry in json.loads(done.stdout)]
     table = "\n".join(f"    ({i!r}, {m!r},\n     {t!r})," for i, m, t in registered)
     assert sorted(registered) == sorted(SCENARIOS), f"paste into rigdyn/scenarios/_index.py:\n{table}"
     assert registry.listing() == [(i, t) for i, _, t in SCENARIOS]

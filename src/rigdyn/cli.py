@@ -180,6 +180,21 @@ def list_() -> None:
 
 
 @cli.command()
+@click.argument("id_", metavar="ID")
+@click.option("--quick", is_flag=True, help="The reduced sizes that `reproduce --quick` runs.")
+def show(id_: str, quick: bool) -> None:
+    """Print scenario ID's config as commented TOML: every field with its value, unit, what is
+    allowed and what it means. Saved to a file, it runs unchanged with `rigdyn run`."""
+    from rigdyn.config_toml import config_toml
+
+    scenario = registry.get(id_)
+    config = scenario.quick_config() if quick else scenario.Config()
+    sizes = "the reduced sizes of --quick" if quick else "the thesis setup"
+    click.echo(config_toml(config, scenario=scenario.id, title=f"{scenario.id}: {scenario.title} ({sizes})"),
+               nl=False)
+
+
+@cli.command()
 @click.argument("ids", nargs=-1, metavar="[ID]...")
 @click.option("--quick", is_flag=True, help="Reduced sizes that run in minutes (for CI).")
 @click.option("--strict", is_flag=True,
@@ -280,8 +295,6 @@ def _run_scenarios(
     """
     import matplotlib
 
-    from rigdyn.report.summary import verdict_counts
-
     matplotlib.use("agg")  # a batch job draws to files, never to a window
     entries = _earlier_entries(out, quick)
     ran: dict[str, dict[str, Any]] = {}
@@ -301,12 +314,29 @@ def _run_scenarios(
                        **{s.id: ran[s.id] for s, _ in jobs if s.id in ran}}
             _write_reports(entries, out, quick)
             tqdm.write(_result_line(scenario.id, ran[scenario.id], out), file=sys.stdout)
-    tqdm.write(f"all {len(ran)} scenarios run: {_counts_line(verdict_counts(ran))}", file=sys.stdout)
-    if len(entries) > len(ran):
-        tqdm.write(f"{out / 'report.html'}: {len(entries)} scenarios, {len(entries) - len(ran)} from an earlier run: "
-                   f"{_counts_line(verdict_counts(entries))}", file=sys.stdout)
+    for line in _closing_lines(ran, entries, out):
+        tqdm.write(line, file=sys.stdout)
     failed = any(entry["status"] != "ok" for entry in ran.values())
     return EXIT_FAILED if failed else 0
+
+
+def _closing_lines(ran: dict[str, dict[str, Any]], entries: dict[str, dict[str, Any]], out: Path) -> list[str]:
+    """What a run ends with: counts per basis and outcome, the slowest scenarios, where the report is."""
+    from rigdyn.report.summary import verdict_counts
+
+    failed = [id_ for id_, entry in ran.items() if entry["status"] != "ok"]
+    lines = [f"all {len(ran)} scenarios run" + (f", {len(failed)} failed ({', '.join(failed)})" if failed else "")
+             + f": {_counts_line(verdict_counts(ran))}"]
+    if len(ran) > 1:
+        slowest = sorted(ran, key=lambda id_: -ran[id_]["seconds"])[:3]
+        lines.append("slowest: " + ", ".join(f"{id_} {ran[id_]['seconds']:.1f} s" for id_ in slowest))
+    report = out / "report.html"
+    if len(entries) > len(ran):
+        lines.append(f"report: {report} ({len(entries)} scenarios, {len(entries) - len(ran)} from an earlier run: "
+                     f"{_counts_line(verdict_counts(entries))})")
+    else:
+        lines.append(f"report: {report}")
+    return lines
 
 
 def _run_ahead(

@@ -69,6 +69,6 @@ SCENARIOS: tuple[tuple[str, str, str], ...] = (
      'Wave-excited pendulum: PDFs of R without and with wait-and-act control, and of the effort (Figs 6.23-6.24)'),
     ('driven_pendulum', 'driven_pendulum',
      'Example: damped driven pendulum, ensemble engine against the event-accurate integrator'),
-    ('example.rotation_map', 'pendulum_rotation_map',
+    ('example.rotation_map', 'example_rotation_map',
      'Example: probability of rotation of the driven pendulum over drive amplitude and frequency'),
 )
