@@ -146,7 +146,8 @@ def test_reproduce_writes_data_figure_summary_and_report(tmp_path: Path) -> None
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["rigdyn_version"] == rigdyn.__version__ and summary["quick"] is True
     entry = summary["scenarios"]["test.decay"]
-    assert set(entry) == {"title", "seconds", "status", "quantities"} and entry["status"] == "ok"
+    assert {"title", "seconds", "status", "quantities", "created", "config_hash"} <= set(entry)
+    assert entry["status"] == "ok" and entry["setup"] == "thesis setup" and "changed" not in entry
     assert entry["quantities"]["half_life_s"]["ok"] is True
     with xr.open_dataset(tmp_path / "test.decay.nc", engine="h5netcdf") as ds:
         assert ds.sizes["time"] == 21  # the quick size
@@ -209,9 +210,15 @@ def test_run_uses_the_users_config(tmp_path: Path) -> None:
     result = invoke("run", str(config), "--out", str(tmp_path / "out"))
     assert result.exit_code == 0, result.output
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    half_life = summary["scenarios"]["test.decay"]["quantities"]["half_life_s"]
+    entry = summary["scenarios"]["test.decay"]
+    half_life = entry["quantities"]["half_life_s"]
     assert half_life["reproduced"] == pytest.approx(math.log(2) / 2, abs=1e-3)
-    assert half_life["ok"] is False  # the thesis number is for rate 1/s
+    # the thesis number is for rate 1/s: another setup is not judged against it
+    assert half_life["ok"] is None and half_life["thesis"] is None
+    assert entry["setup"] == "your configuration" and entry["changed"] == ["rate", "solver.samples"]
+    assert "test.decay: your configuration (changed rate, solver.samples): 2 quantities, not compared" in result.stdout
+    page = (tmp_path / "out" / "report.html").read_text()
+    assert "Your configuration: changed rate, solver.samples." in page
     with xr.open_dataset(tmp_path / "out" / "test.decay.nc", engine="h5netcdf") as ds:
         assert json.loads(ds.attrs["config"]) == {"rate": 2.0, "duration": 5.0, "solver": {"samples": 401}}
 

@@ -21,7 +21,7 @@ from rigdyn.report import (
     write_html,
     write_summary,
 )
-from rigdyn.scenarios.base import Quantity
+from rigdyn.scenarios.base import Quantity, git_sha
 
 PEAK = Quantity(thesis=0.545, reproduced=0.546, unit="Hz", tolerance=0.02, basis="calibrated",
                 tolerance_reason="printed to 3 decimals", explanation="J was chosen to hit it")
@@ -44,8 +44,12 @@ def test_summary_has_exactly_the_design_layout() -> None:
     summary = json.loads(json.dumps(_summary()))
     assert summary["rigdyn_version"] == rigdyn.__version__ and summary["quick"] is True
     assert list(summary["scenarios"]) == ["fig4.3", "fig5.1", "fig6.2"]
-    assert summary["scenarios"]["fig4.3"] == {
+    stamped = summary["scenarios"]["fig4.3"]
+    assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\+00:00", stamped.pop("created"))
+    assert stamped.pop("git_sha", None) in (None, git_sha())
+    assert stamped == {
         "title": "Bit speed <spectrum>",
+        "setup": "thesis setup",
         "seconds": 1.235,
         "status": "ok",
         "quantities": {
@@ -74,9 +78,9 @@ def test_a_quantity_that_does_not_hold_says_why_or_unexplained() -> None:
 
 
 def test_a_failed_scenario_has_status_error_line_and_no_quantities() -> None:
-    entry = _summary()["scenarios"]["fig6.2"]
+    entry = {k: v for k, v in _summary()["scenarios"]["fig6.2"].items() if k not in ("created", "git_sha")}
     assert entry == {
-        "title": "Basins", "seconds": 0.1, "status": "failed", "quantities": {},
+        "title": "Basins", "seconds": 0.1, "status": "failed", "quantities": {}, "setup": "thesis setup",
         "error": "RuntimeError: diverged at step 3",
     }
 

@@ -389,9 +389,12 @@ def _run_one(
     ran = 0.0 if done is None else done[1]  # its run time in a worker
     start = time.perf_counter()
     figure = None
+    config = changed = None
     try:
+        config = configure()
+        changed = config.changes_from(_setup_of(scenario, config))
         if done is None:
-            ds = run_scenario(scenario, configure(), workers=workers, execution=execution)
+            ds = run_scenario(scenario, config, workers=workers, execution=execution)
         else:
             ds = done[0]
         check_dataset(ds)
@@ -407,11 +410,20 @@ def _run_one(
     except Exception as error:
         files[".traceback.txt"].write_text(traceback.format_exc(), encoding="utf-8")
         message = f"{type(error).__name__}: {error}"
-        return scenario_entry(scenario.title, ran + time.perf_counter() - start, error=message)
+        return scenario_entry(scenario.title, ran + time.perf_counter() - start, error=message, config=config,
+                              changed=changed or ())
     finally:
         if figure is not None:
             plt.close(figure)  # figures made through pyplot stay alive until closed
-    return scenario_entry(scenario.title, ran + time.perf_counter() - start, quantities)
+    return scenario_entry(scenario.title, ran + time.perf_counter() - start, quantities, config=config,
+                          changed=changed)
+
+
+def _setup_of(scenario: Scenario, config: Config) -> Config:
+    """The scenario's own setup that ``config`` is compared with: its quick sizes where ``config`` is
+    those, else the thesis setup."""
+    quick = scenario.quick_config()
+    return quick if config == quick else scenario.Config()
 
 
 def _write_reports(entries: dict[str, dict[str, Any]], out: Path, quick: bool) -> None:
@@ -428,6 +440,9 @@ def _result_line(id_: str, entry: dict[str, Any], out: Path) -> str:
         return f"{id_}: failed after {entry['seconds']:.1f} s: {entry['error']} (traceback in {where})"
     from rigdyn.report.summary import verdict_counts
 
+    if entry.get("changed"):
+        return (f"{id_}: your configuration (changed {', '.join(entry['changed'])}): {len(entry['quantities'])} "
+                f"quantities, not compared with the thesis ({entry['seconds']:.1f} s)")
     return f"{id_}: {_counts_line(verdict_counts({id_: entry}))} ({entry['seconds']:.1f} s)"
 
 

@@ -183,6 +183,21 @@ class Config(pydantic.BaseModel):
             raise config_error(error, cls, prefix=prefix) from None
 
 
+    def changes_from(self, reference: Config) -> list[str]:
+        """Dotted names of the fields whose values differ from ``reference``'s (nested tables walked,
+        a list compared whole), in field order: what a user's config changed in a scenario's setup."""
+        return _changes(reference.model_dump(mode="json"), self.model_dump(mode="json"), "")
+
+
+def _changes(old: Any, new: Any, prefix: str) -> list[str]:
+    if isinstance(old, dict) and isinstance(new, dict):
+        found = []
+        for key in dict.fromkeys([*old, *new]):
+            found += _changes(old.get(key, MISSING), new.get(key, MISSING), f"{prefix}{key}.")
+        return found
+    return [] if old == new else [prefix.rstrip(".")]
+
+
 def distinct(values: collections.abc.Sequence[Any], what: str) -> Any:
     """``values`` unless an item repeats an earlier one; for field validators of lists whose items
     name coordinates or runs (two runs of one case would share a label).

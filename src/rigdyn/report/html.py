@@ -35,6 +35,8 @@ tr.failed td { background: #f6d0d0; }
 td.verdict.none { color: #555; background: #eee; }
 .reason { color: #555; font-size: 0.85em; }
 .error { color: #a00; font-family: monospace; }
+.setup { background: #fff6d6; padding: 0.4em 0.6em; }
+.stamp { color: #666; font-size: 0.9em; }
 img { max-width: 100%; border: 1px solid #eee; }
 """
 
@@ -165,6 +167,13 @@ def _overview(scenarios: Mapping[str, Any]) -> str:
 
 def _section(id_: str, entry: Mapping[str, Any], png: bytes | None) -> str:
     parts = [f'<h2 id="{_e(id_)}">{_e(id_)}: {_e(entry["title"])}</h2>']
+    if entry.get("changed"):
+        parts.append(f'<p class="setup">Your configuration: changed {_e(", ".join(entry["changed"]))}. The thesis '
+                     "numbers belong to the thesis setup, so none is shown or compared here.</p>")
+    stamp = [entry.get("created", ""), f"commit {entry['git_sha'][:12]}" if entry.get("git_sha") else "",
+             f"config {entry['config_hash'][:12]}" if entry.get("config_hash") else ""]
+    if any(stamp):
+        parts.append(f'<p class="stamp">{_e(", ".join(w for w in stamp if w))}; {entry["seconds"]:.1f} s</p>')
     if entry["status"] != "ok":
         parts.append(f'<p class="error">failed: {_e(entry.get("error", ""))}</p>')
     if png is not None:

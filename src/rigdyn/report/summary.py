@@ -18,19 +18,23 @@ has a ``"claim"`` string; a failed scenario has ``"status": "failed"``, an ``"er
 from __future__ import annotations
 
 import datetime
+import hashlib
 import json
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import rigdyn
+from rigdyn.config import Config
 from rigdyn.scenarios.base import BASES, Quantity, git_sha
 
 UNEXPLAINED = "unexplained"  # the explanation of a quantity that does not hold and says nothing
+THESIS_SETUP = "thesis setup"  # an entry run with the scenario's own config (or its quick sizes)
+YOUR_CONFIGURATION = "your configuration"  # an entry run with a config that changes some field
 
-__all__ = ["UNEXPLAINED", "build_summary", "quantity_entry", "scenario_entry", "verdict_counts", "write_summary"]
+__all__ = ["THESIS_SETUP", "UNEXPLAINED", "YOUR_CONFIGURATION", "build_summary", "quantity_entry", "scenario_entry", "verdict_counts", "write_summary"]
 
 
 def quantity_entry(quantity: Quantity) -> dict[str, Any]:
@@ -92,6 +96,9 @@ def scenario_entry(
     seconds: float,
     quantities: Mapping[str, Quantity] | None = None,
     error: str | None = None,
+    *,
+    config: Config | None = None,
+    changed: Sequence[str] = (),
 ) -> dict[str, Any]:
     """Return the summary.json entry of one scenario.
 
@@ -105,21 +112,47 @@ def scenario_entry(
         Its metrics, for a scenario that finished.
     error : str or None, optional
         One line saying why it failed; its presence makes the status ``"failed"``.
+    config : Config, optional
+        The configuration it ran with; its SHA-256 is recorded as ``config_hash``.
+    changed : sequence of str
+        The fields in which ``config`` differs from the scenario's thesis setup (or its quick sizes,
+        for a quick run). With any, the entry is ``"setup": "your configuration"``: the thesis numbers
+        belong to another setup, so each quantity is written without them and without a verdict.
 
     Returns
     -------
     dict[str, Any]
-        ``title``, ``seconds``, ``status``, ``quantities`` and, when failed, ``error``.
+        ``title``, ``seconds``, ``status``, ``quantities``, ``created`` (UTC), ``setup``, with a config
+        ``config_hash``, in a git checkout ``git_sha``, with changes ``changed``, when failed ``error``.
     """
+    entries = {name: quantity_entry(q) for name, q in (quantities or {}).items()}
+    if changed:
+        entries = {name: _own_setup(q) for name, q in entries.items()}
     entry: dict[str, Any] = {
         "title": title,
         "seconds": round(float(seconds), 3),
         "status": "ok" if error is None else "failed",
-        "quantities": {name: quantity_entry(q) for name, q in (quantities or {}).items()},
+        "quantities": entries,
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "setup": YOUR_CONFIGURATION if changed else THESIS_SETUP,
     }
+    if changed:
+        entry["changed"] = list(changed)
+    if config is not None:
+        entry["config_hash"] = hashlib.sha256(config.model_dump_json().encode()).hexdigest()
+    sha = git_sha()
+    if sha is not None:
+        entry["git_sha"] = sha
     if error is not None:
         entry["error"] = " ".join(error.split())  # one line whatever the exception's message holds
     return entry
+
+
+def _own_setup(q: dict[str, Any]) -> dict[str, Any]:
+    """A quantity of a user's configuration: its number, without the thesis' and a verdict on it."""
+    return {**q, "thesis": None, "tolerance": None, "tolerance_reason": None, "ok": None,
+            "explanation": "your configuration: the thesis number belongs to the thesis setup, so it is not "
+                           "compared" + (f" (for the thesis setup: {q['explanation']})" if q["explanation"] else "")}
 
 
 def build_summary(scenarios: Mapping[str, Mapping[str, Any]], *, quick: bool) -> dict[str, Any]:
