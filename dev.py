@@ -26,7 +26,11 @@ def ensure_environment() -> None:
     recipe = (ROOT / "pyproject.toml").read_text()
     if STAMP.exists() and STAMP.read_text() == recipe:
         return
-    pip = [str(BIN / "python"), "-m", "pip", "install", "--quiet", "--disable-pip-version-check"]
+    print(f"dev.py: installing rigdyn and its dependencies into {VENV} (about 750 MB; 2-3 minutes on a "
+          "fresh machine, pip's own lines follow)", flush=True)
+    # pip's lines (one per package, "Installing collected packages", "Successfully installed") are the
+    # progress of the longest step of a first run; --progress-bar off keeps CI logs free of bar redraws.
+    pip = [str(BIN / "python"), "-m", "pip", "install", "--disable-pip-version-check", "--progress-bar", "off"]
     subprocess.run([*pip, "-e", f"{ROOT}[test]"], check=True)
     STAMP.write_text(recipe)
 
