@@ -11,13 +11,15 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 import pydantic
 import xarray as xr
 
-from rigdyn.config import Config
+from rigdyn.config import Config, FieldError
+from rigdyn.core.closed_loop import Actuator
+from rigdyn.core.system import Params
 from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import (SOFT_TORQUE, SlidingModeParams, TopDriveParams, drill_loop,
                                         loop_initial_discrete, loop_initial_state, switching_times, top_drive_command,
@@ -25,8 +27,9 @@ from rigdyn.drillstring.control import (SOFT_TORQUE, SlidingModeParams, TopDrive
 from rigdyn.drillstring.models import (STICK, OneDofParams, TwoDofParams, one_dof, string_torque_1dof,
                                        string_torque_2dof)
 from rigdyn.drillstring.presets import (ACTUATOR_DELAY, ACTUATOR_FLOOR, INFERRED_J_12_DISKS, OPEN_LOOP_TORQUE,
-                                        WOB_12_DISKS, table_3_3_law)
-from rigdyn.drillstring.torque import slip_torque
+                                        TABLE_3_3, WOB_12_DISKS, load_table, table_3_3_law)
+from rigdyn.errors import ConfigError
+from rigdyn.drillstring.torque import TorqueLaw, slip_torque
 from rigdyn.integrate.solve import solve
 
 Positive = pydantic.PositiveFloat
@@ -187,26 +190,103 @@ def window_quantities(ds: xr.Dataset, start: float, end: float = math.inf) -> di
 # ---- configuration pieces shared by the control scenarios -----------------------------------------
 
 
-class PlantConfig(Config):
-    """The 2-DOF rig of Fig. 4.8 and of the control results (SI; the row in kN names Table 3.3)."""
+class LawConfig(Config):
+    """An explicit bit-rock torque law (Eq. 3.1, :class:`~rigdyn.drillstring.torque.TorqueLaw`): a user's fit.
 
-    friction_row_kn: Positive = 1.88
-    wob_n: Positive = WOB_12_DISKS
+    The weight on bit W_b is the plant's own field (``wob_n``); this table holds the friction parameters.
+
+    Attributes
+    ----------
+    lambda_s_m : float
+        mu_s R, static friction coefficient times bit radius [m] (>= 0).
+    lambda_k_m : float
+        mu_k R, kinetic friction coefficient times bit radius [m] (>= 0).
+    lambda_d_per_speed_unit : float
+        d_c R, decay rate times bit radius [1/(speed unit)]: [s/rad] or [1/rpm] (>= 0).
+    lambda_str_m_per_speed_unit : float
+        mu_str R^2, Stribeck coefficient [m/(speed unit)]: [m s/rad] or [m/rpm] (>= 0).
+    speed_unit : {"rad/s", "rpm"}
+        The bit-speed unit lambda_d and lambda_str were fitted in.
+    """
+
+    lambda_s_m: pydantic.NonNegativeFloat
+    lambda_k_m: pydantic.NonNegativeFloat
+    lambda_d_per_speed_unit: pydantic.NonNegativeFloat
+    lambda_str_m_per_speed_unit: pydantic.NonNegativeFloat
     speed_unit: Literal["rad/s", "rpm"] = "rad/s"
+
+    def torque_law(self, wob_n: float) -> TorqueLaw:
+        """The law at weight on bit ``wob_n`` [N]."""
+        return TorqueLaw(float(wob_n), self.lambda_s_m, self.lambda_k_m, self.lambda_d_per_speed_unit,
+                         self.lambda_str_m_per_speed_unit, self.speed_unit)
+
+
+class FrictionChoice(Config):
+    """The bit-rock law as a Table 3.3 row (``friction_row_kn``, read in ``speed_unit``) or as ``law``: one of them.
+
+    A subclass names the row field and its default; :meth:`_one_law` checks that a config gives either
+    the row or an explicit ``[law]`` table, never both (the row's default stands when neither is given).
+    """
+
+    speed_unit: Literal["rad/s", "rpm"] = "rad/s"
+    law: LawConfig | None = None
+
+    ROW_FIELD: ClassVar[str] = "friction_row_kn"  # the name of the subclass's row field
+
+    @pydantic.model_validator(mode="after")
+    def _one_law(self):
+        row_name, row = self.ROW_FIELD, getattr(self, self.ROW_FIELD)
+        if self.law is not None:
+            given = self.model_fields_set
+            self.require(row_name not in given or row is None, {
+                row_name: f'"none" (or no {row_name}) when a law table is given: the law is either a Table 3.3 '
+                          "row or explicit, not both"})
+            self.require("speed_unit" not in given, {
+                "speed_unit": "no plant-level speed_unit with an explicit law (it reads Table 3.3 rows): "
+                              "give law.speed_unit"})
+        else:
+            rows = ", ".join(f"{w:g}" for w in load_table(TABLE_3_3)["wob_kn"])
+            self.require(row is not None, {row_name: f"a Table 3.3 row {rows} [kN], or a law table with "
+                                                     "lambda_s_m, lambda_k_m, lambda_d_per_speed_unit, "
+                                                     "lambda_str_m_per_speed_unit"})
+        return self
+
+    def torque_law(self, wob_n: float | None = None) -> TorqueLaw:
+        """The law this config gives, at ``wob_n`` [N] (None: the Table 3.3 row's own WOB)."""
+        if self.law is not None:
+            if wob_n is None:
+                raise ConfigError("wob_n", None, "a weight on bit > 0 [N] with an explicit law")
+            return self.law.torque_law(wob_n)
+        law = table_3_3_law(getattr(self, self.ROW_FIELD), self.speed_unit)
+        return law if wob_n is None else law.with_wob(wob_n)
+
+
+def table_row(value: float | None) -> float | None:
+    if value is not None:
+        table_3_3_law(value)  # a row that is not in Table 3.3 fails here, listing the rows, not at run time
+    return value
+
+
+class PlantConfig(FrictionChoice):
+    """The 2-DOF rig of Fig. 4.8 and of the control results (SI).
+
+    The friction of the bit-rock law is the Table 3.3 row ``friction_row_kn`` [kN] read in ``speed_unit``
+    (default), or an explicit ``[plant.law]`` table (then ``friction_row_kn`` and ``speed_unit`` are not given);
+    either way the law acts at the weight on bit ``wob_n`` [N].
+    """
+
+    friction_row_kn: Positive | None = 1.88
+    wob_n: Positive = WOB_12_DISKS
     motor_inertia_kgm2: Positive = 13.93
     motor_damping_nms_per_rad: Positive = 11.38
     bha_inertia_kgm2: Positive = INFERRED_J_12_DISKS
     string_damping_nms_per_rad: float = pydantic.Field(0.005, ge=0.0)
     string_stiffness_nm_per_rad: Positive = 10.0
 
-    @pydantic.field_validator("friction_row_kn")
-    @classmethod
-    def _a_table_row(cls, value: float) -> float:
-        table_3_3_law(value)  # a row that is not in Table 3.3 fails here, listing the rows, not at run time
-        return value
+    _a_table_row = pydantic.field_validator("friction_row_kn")(table_row)
 
     def params(self) -> TwoDofParams:
-        law = table_3_3_law(self.friction_row_kn, self.speed_unit).with_wob(self.wob_n)
+        law = self.torque_law(self.wob_n)
         return TwoDofParams(**law.fields(), motor_inertia=self.motor_inertia_kgm2,
                             motor_damping=self.motor_damping_nms_per_rad, bha_inertia=self.bha_inertia_kgm2,
                             string_damping=self.string_damping_nms_per_rad,
@@ -219,6 +299,10 @@ class ActuatorConfig(Config):
     delay_s: float = pydantic.Field(ACTUATOR_DELAY, ge=0.0)
     floor_nm: float | None = ACTUATOR_FLOOR
     ceiling_nm: float | None = None
+
+    def params(self) -> Actuator:
+        """The loop's actuator (its delay; the floor and the ceiling act in the controller's command)."""
+        return Actuator(delay=float(self.delay_s))
 
     @pydantic.model_validator(mode="after")
     def _floor_below_ceiling(self):

@@ -26,6 +26,7 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from rigdyn.config import Config, TimeWindow
+from rigdyn.core.system import Params
 from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import PISpeedParams, SlidingModeParams, SoftTorqueParams, window_fields
 from rigdyn.scenarios.base import Quantity, provenance
@@ -42,19 +43,30 @@ ACTUATORS = {"delay_floor": "0.4 s delay and floor", "floor_only": "floor, no de
 
 
 class PIConfig(Config):
-    """PI speed loop gains [N m s/rad], [N m/rad]."""
+    """PI speed loop gains: proportional k_p [N m s/rad], integral k_i [N m/rad]."""
 
     proportional_gain: Positive = PISpeedParams.proportional_gain
     integral_gain: float = pydantic.Field(PISpeedParams.integral_gain, ge=0.0)
 
+    def gains(self) -> dict[str, float]:
+        """The law-specific fields of the controller's Params."""
+        return {"proportional_gain": self.proportional_gain, "integral_gain": self.integral_gain}
+
 
 class SoftTorqueConfig(PIConfig):
-    """Soft-torque style loop: PI gains, torque gain [rad/(s N m)], filter time [s]."""
+    """Soft-torque style loop: PI gains, torque gain g_T [rad/(s N m)], filter time tau [s], and the string
+    stiffness k^ [N m/rad] and damping c^ [N m s/rad] from which it estimates the string torque."""
 
     proportional_gain: Positive = SoftTorqueParams.proportional_gain
     integral_gain: float = pydantic.Field(SoftTorqueParams.integral_gain, ge=0.0)
     torque_gain: float = pydantic.Field(SoftTorqueParams.torque_gain, ge=0.0)
     filter_time: Positive = SoftTorqueParams.filter_time
+    k_hat_nm_per_rad: float = pydantic.Field(SoftTorqueParams.k_hat, ge=0.0)
+    c_hat_nms_per_rad: float = pydantic.Field(SoftTorqueParams.c_hat, ge=0.0)
+
+    def gains(self) -> dict[str, float]:
+        return super().gains() | {"torque_gain": self.torque_gain, "filter_time": self.filter_time,
+                                  "k_hat": self.k_hat_nm_per_rad, "c_hat": self.c_hat_nms_per_rad}
 
 
 class ComparisonConfig(Config):
@@ -88,6 +100,13 @@ class ComparisonConfig(Config):
             "duration_s": f"a duration > switch_on_s + measure_last_s + 10 = {on + last + 10.0:g} [s]"})
         return self
 
+    def model_parameters(self) -> dict[str, Params]:
+        """The parameter sets of the runs with the delay (the floor-only runs set the delay to 0)."""
+        out: dict[str, Params] = {"plant": self.plant.params(), "actuator": self.actuator.params()}
+        for name in CONTROLLERS:
+            out[name] = _controller(self, name, self.actuator)
+        return out
+
 
 def _common(config: ComparisonConfig, actuator: ActuatorConfig) -> dict:
     return {**window_fields([(config.switch_on_s, math.inf)]), "target_speed": config.sliding_mode.target_speed_rad_s,
@@ -100,8 +119,8 @@ def _controller(config: ComparisonConfig, name: str, actuator: ActuatorConfig, g
     if name == "sliding_mode":
         return config.sliding_mode.params([(config.switch_on_s, None)], actuator)
     if name == "pi_speed":
-        return PISpeedParams(**_common(config, actuator), **(gains or config.pi_speed.model_dump()))
-    return SoftTorqueParams(**_common(config, actuator), **(gains or config.soft_torque.model_dump()))
+        return PISpeedParams(**_common(config, actuator), **(config.pi_speed.gains() | (gains or {})))
+    return SoftTorqueParams(**_common(config, actuator), **(config.soft_torque.gains() | (gains or {})))
 
 
 def _amplitude(ds: xr.Dataset, config: ComparisonConfig) -> float:

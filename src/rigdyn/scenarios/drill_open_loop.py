@@ -11,7 +11,7 @@ checked against their axes only.
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import ClassVar
 
 import numpy as np
 import pydantic
@@ -19,14 +19,16 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from rigdyn.config import Config, FieldError, TimeWindow
+from rigdyn.core.system import Params
 from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import SlidingModeParams
 from rigdyn.drillstring.models import OneDofParams, fixed_points_2dof
 from rigdyn.drillstring.torque import slip_torque
-from rigdyn.drillstring.presets import INFERRED_J_16_DISKS, OPEN_LOOP_TORQUE, table_3_3_law
+from rigdyn.drillstring.presets import INFERRED_J_16_DISKS, OPEN_LOOP_TORQUE
 from rigdyn.identify.calibration import calibrate
 from rigdyn.scenarios.base import Quantity, provenance
-from rigdyn.scenarios.drill_common import SAVE_STEP_S, PlantConfig, simulate_loop, simulate_one_dof, window_quantities
+from rigdyn.scenarios.drill_common import (SAVE_STEP_S, FrictionChoice, PlantConfig, table_row, simulate_loop,
+                                           simulate_one_dof, window_quantities)
 from rigdyn.scenarios.registry import register
 
 FREQUENCY_TOLERANCE_HZ = 0.005
@@ -63,11 +65,17 @@ class OpenLoopRunConfig(Config):
         return self
 
 
-class OneDofConfig(OpenLoopRunConfig):
-    """Fig. 4.3 setup (SI; the WOB row in kN names a Table 3.3 row)."""
+class OneDofConfig(FrictionChoice, OpenLoopRunConfig):
+    """Fig. 4.3 setup (SI).
 
-    wob_row_kn: Positive = 2.19
-    speed_unit: Literal["rad/s", "rpm"] = "rad/s"
+    The bit-rock law is the Table 3.3 row ``wob_row_kn`` [kN] (its friction and its weight on bit) read in
+    ``speed_unit`` (default), or an explicit ``[law]`` table with the weight on bit ``wob_n`` [N] (then
+    ``wob_row_kn`` and ``speed_unit`` are not given). ``wob_n`` with a row puts the row's friction at that weight.
+    """
+
+    ROW_FIELD: ClassVar[str] = "wob_row_kn"
+    wob_row_kn: Positive | None = 2.19
+    wob_n: Positive | None = None  # weight on bit W_b [N]; None: the row's (required with an explicit law)
     bha_inertia_kgm2: Positive = INFERRED_J_16_DISKS
     string_damping_nms_per_rad: float = pydantic.Field(0.005, ge=0.0)
     string_stiffness_nm_per_rad: Positive = 19.0
@@ -78,18 +86,24 @@ class OneDofConfig(OpenLoopRunConfig):
     calibration_inertias_kgm2: tuple[Positive, ...] = pydantic.Field((1.5, 1.56, 1.59, 1.62, 1.65, 1.68, 1.74),
                                                                       min_length=2)
 
-    @pydantic.field_validator("wob_row_kn")
-    @classmethod
-    def _a_table_row(cls, value: float) -> float:
-        table_3_3_law(value)  # a row that is not in Table 3.3 fails here, listing the rows, not at run time
-        return value
+    _a_table_row = pydantic.field_validator("wob_row_kn")(table_row)
+
+    @pydantic.model_validator(mode="after")
+    def _wob_with_law(self):
+        self.require(self.law is None or self.wob_n is not None, {
+            "wob_n": "a weight on bit > 0 [N] (required with an explicit law)"})
+        return self
 
     def params(self) -> OneDofParams:
-        return OneDofParams(**table_3_3_law(self.wob_row_kn, self.speed_unit).fields(),
+        return OneDofParams(**self.torque_law(self.wob_n).fields(),
                             bha_inertia=self.bha_inertia_kgm2, string_damping=self.string_damping_nms_per_rad,
                             string_stiffness=self.string_stiffness_nm_per_rad, top_speed=self.top_speed_rad_s,
                             top_amplitude=self.top_amplitude_rad_s, top_frequency=self.top_frequency_rad_s,
                             top_phase=self.top_phase_rad)
+
+    def model_parameters(self) -> dict[str, Params]:
+        """The parameter sets the run uses (the J sweep varies bha_inertia about them)."""
+        return {"plant": self.params()}
 
 
 def _with_calibration_sweep(ds: xr.Dataset, inertias, run_at, start: float) -> xr.Dataset:
@@ -225,6 +239,11 @@ class TwoDofConfig(OpenLoopRunConfig):
     plant: PlantConfig = PlantConfig()
     calibration_inertias_kgm2: tuple[Positive, ...] = pydantic.Field((1.0, 1.05, 1.1, 1.13, 1.16, 1.2, 1.26),
                                                                       min_length=2)
+
+    def model_parameters(self) -> dict[str, Params]:
+        """The parameter sets the run uses (the J sweep varies bha_inertia about them); the controller never
+        switches on, so only its open-loop torque acts."""
+        return {"plant": self.plant.params(), "controller": SlidingModeParams(open_loop_torque=self.motor_torque_nm)}
 
     @pydantic.model_validator(mode="after")
     def _zoom_inside(self):

@@ -27,6 +27,7 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from rigdyn.config import Config, FieldError
+from rigdyn.core.system import Params
 from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import MAX_WINDOWS
 from rigdyn.drillstring.presets import FIG_4_21_WINDOWS
@@ -79,6 +80,12 @@ class SlidingModeRunConfig(Config):
             "duration_s": f"a duration > measure_last_s = {self.measure_last_s} [s]"})
         self.require_order("save_step_s", "duration_s", unit="s")
         return self
+
+
+    def model_parameters(self) -> dict[str, Params]:
+        """The parameter sets of the run "as configured" (the variants change only the actuator)."""
+        return {"plant": self.plant.params(), "controller": self.controller.params(self.windows_s, self.actuator),
+                "actuator": self.actuator.params()}
 
 
 def _run_variants(config: SlidingModeRunConfig) -> dict[str, xr.Dataset]:

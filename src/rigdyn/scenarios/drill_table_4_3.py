@@ -19,6 +19,7 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from rigdyn.config import Config, TimeWindow, distinct
+from rigdyn.core.system import Params
 from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import SlidingModeParams
 from rigdyn.drillstring.presets import table_4_3_settings
@@ -40,6 +41,9 @@ class Table43Config(Config):
     save_step_s: Positive = SAVE_STEP_S
     plant: PlantConfig = PlantConfig()
     actuator: ActuatorConfig = ActuatorConfig()
+    # the settings Table 4.3 does not list (section 4.4.2), and the open-loop torque before switch-on; each
+    # case replaces w_d, lambda, c_t^, M_ct, J_t^ and M_Jt with its row
+    controller: SlidingModeConfig = SlidingModeConfig()
     cases: tuple[Literal["a", "b", "c", "d", "e", "f"], ...] = pydantic.Field(("a", "b", "c", "d", "e", "f"),
                                                                              min_length=1)
     rtol: Positive = 1e-10
@@ -64,6 +68,25 @@ class Table43Config(Config):
             "duration_s": f"a duration > measure_last_s = {self.measure_last_s} [s]"})
         return self
 
+    def case_controller(self, case: str) -> SlidingModeConfig:
+        """The sliding-mode settings of a Table 4.3 case: its row over ``controller``."""
+        s = table_4_3_settings()[case]
+        return self.controller.model_copy(update={
+            "target_speed_rad_s": s["target_speed"], "surface_gain_per_s": s["surface_gain"],
+            "ct_hat_nms_per_rad": s["ct_hat"], "m_ct": s["m_ct"], "jt_hat_kgm2": s["jt_hat"], "m_jt": s["m_jt"]})
+
+    def open_loop(self) -> SlidingModeParams:
+        """The controller of the uncontrolled run: never on, the open-loop torque only."""
+        return SlidingModeParams(open_loop_torque=self.controller.open_loop_torque_nm)
+
+    def model_parameters(self) -> dict[str, Params]:
+        """The parameter sets of the runs: the plant, the actuator, the open-loop run's and each case's controller."""
+        out: dict[str, Params] = {"plant": self.plant.params(), "actuator": self.actuator.params(),
+                                  "open_loop": self.open_loop()}
+        for case in self.cases:
+            out[f"case_{case}"] = self.case_controller(case).params([(self.switch_on_s, None)], self.actuator)
+        return out
+
 
 @register
 class Table43:
@@ -77,16 +100,12 @@ class Table43:
     def run(self, config: Table43Config, *, workers: int) -> xr.Dataset:
         plant = config.plant.params()
         settings = table_4_3_settings()
-        never_on = SlidingModeParams(open_loop_torque=SlidingModeConfig().open_loop_torque_nm)
-        runs = {"open loop": simulate_loop(plant, never_on, config.duration_s, save_step=config.save_step_s,
+        runs = {"open loop": simulate_loop(plant, config.open_loop(), config.duration_s, save_step=config.save_step_s,
                                            rtol=config.rtol)}
         thesis = []
         for case in config.cases:
-            s = dict(settings[case])
-            thesis.append(s.pop("vibration_reduction_percent"))
-            smc = SlidingModeConfig(target_speed_rad_s=s["target_speed"], surface_gain_per_s=s["surface_gain"],
-                                    ct_hat_nms_per_rad=s["ct_hat"], m_ct=s["m_ct"], jt_hat_kgm2=s["jt_hat"],
-                                    m_jt=s["m_jt"])
+            thesis.append(settings[case]["vibration_reduction_percent"])
+            smc = config.case_controller(case)
             runs[f"case {case}"] = simulate_loop(plant, smc.params([(config.switch_on_s, None)], config.actuator),
                                                  config.duration_s, delay=config.actuator.delay_s,
                                                  save_step=config.save_step_s, rtol=config.rtol)
