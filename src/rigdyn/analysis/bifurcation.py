@@ -32,7 +32,7 @@ import math
 import multiprocessing
 import pickle
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -40,6 +40,7 @@ import numpy as np
 import xarray as xr
 
 from rigdyn.analysis.periodicity import classify_period
+from rigdyn.core.progress import Progress
 from rigdyn.core.system import System, Variable
 from rigdyn.errors import ConfigError
 from rigdyn.integrate.solution import Solution
@@ -770,8 +771,13 @@ def _execute(tasks: list, workers: int) -> list[list[dict]]:
     # compiled integrator). Pickled by the pool's feeder thread after the fork, the kernels would be
     # rebuilt as new objects in each worker and the integrator compiled again there (~10 s).
     payloads = [pickle.dumps(t) for t in tasks]
-    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context) as pool:
-        return list(pool.map(_run_payload, payloads))
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context) as pool, \
+            Progress("sweep", len(tasks), "range") as progress:
+        futures = [pool.submit(_run_payload, p) for p in payloads]
+        for future in as_completed(futures):
+            future.result()  # a failed range fails the sweep now, not after the others
+            progress.update()
+        return [f.result() for f in futures]
 
 
 def _run_payload(payload: bytes) -> list[dict]:

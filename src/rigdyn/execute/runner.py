@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import datetime
 import logging
-import sys
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -13,9 +12,9 @@ from typing import Any, Protocol
 
 import numpy as np
 import xarray as xr
-from tqdm import tqdm
 
 import rigdyn
+from rigdyn.core.progress import Progress
 from rigdyn.errors import ConfigError
 from rigdyn.execute.chunking import ChunkPlanner, gaps
 from rigdyn.execute.job import Job
@@ -179,8 +178,7 @@ def run_job(job: Job, *, executor: Executor | None = None, store: str | Path | N
         planner = ChunkPlanner(missing, slots=executor.slots, overhead_s=executor.task_overhead_s,
                                chunk_size=chunk_size, threads=executor.threads_per_task)
         tally = {"chunks": 0, "members": 0, "seconds": 0.0}
-        bar = tqdm(total=job.members, initial=reused_members, desc=job.name, unit="member", file=sys.stderr,
-                   disable=None, leave=False)
+        bar = Progress(job.name, job.members, "member", initial=reused_members)
 
         def done(start: int, stop: int, arrays: dict[str, np.ndarray], seconds: float) -> None:
             chunks.write(start, stop, arrays)
