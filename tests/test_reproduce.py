@@ -197,3 +197,44 @@ def test_report_shows_the_counts_and_every_caveat(quick_run) -> None:
                 assert " ".join(q["explanation"].split()) in text, f"{id_}: {name}: explanation not shown"
             if q["ok"] is False:
                 assert "caveats" in page.ids
+
+
+CHROMIUM = next((p for p in ("/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome")
+                 if Path(p).is_file()), None)
+_PROBE = """<script>
+window.addEventListener("load", () => {
+  const right = innerWidth + 0.5;
+  const overflow = [...document.querySelectorAll("table")]
+    .filter(t => t.getBoundingClientRect().right > right)
+    .map(t => (t.id || t.className) + " to " + Math.round(t.getBoundingClientRect().right) + " px");
+  const broken = [...document.images].filter(i => !i.complete || i.naturalWidth === 0).map(i => i.alt);
+  document.body.setAttribute("data-probe", JSON.stringify({
+    width: innerWidth, page: document.documentElement.scrollWidth, overflow, broken, images: document.images.length}));
+});
+</script>"""
+
+
+def _layout(report: Path, width: int, tmp: Path) -> dict:
+    """The report laid out by headless Chromium in a window ``width`` px wide: what overflows."""
+    probe = tmp / f"probe-{width}.html"
+    probe.write_text(report.read_text(encoding="utf-8").replace("</body>", _PROBE + "</body>"), encoding="utf-8")
+    done = subprocess.run(
+        [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars", f"--window-size={width},1200",
+         "--virtual-time-budget=10000", "--dump-dom", probe.as_uri()],
+        capture_output=True, text=True, timeout=300)
+    marker = 'data-probe="'
+    start = done.stdout.find(marker)
+    assert start >= 0, f"Chromium laid out nothing: {done.stderr[-2000:]}"
+    text = done.stdout[start + len(marker):]
+    return json.loads(text[:text.index('"')].replace("&quot;", '"').replace("&amp;", "&"))
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="no Chromium installed (.ci/run installs it where it can)")
+@pytest.mark.parametrize("width", [800, 1400])
+def test_report_fits_the_window_in_a_browser(quick_run, width: int, tmp_path: Path) -> None:
+    out, summary = quick_run
+    seen = _layout(out / "report.html", width, tmp_path)
+    assert seen["width"] == width
+    assert seen["overflow"] == [], f"tables wider than a {width} px window: {seen['overflow']}"
+    assert seen["page"] <= width, f"the page scrolls sideways: {seen['page']} px in a {width} px window"
+    assert seen["broken"] == [] and seen["images"] == sum(e["status"] == "ok" for e in summary["scenarios"].values())
