@@ -1,7 +1,13 @@
-"""Analysis building blocks shared by every rig: Poincaré sampling, periodicity, spectra, peaks and
-Monte-Carlo statistics. Inputs and outputs are SI (s, Hz, rad) or in the unit of the signal given.
+"""Analysis building blocks shared by every rig: Poincaré sampling, periodicity, spectra, peaks,
+Monte-Carlo statistics and the characteristic roots of linear delay equations. Inputs and outputs are SI (s, Hz, rad) or in the unit of the signal given.
 """
 
+from rigdyn.analysis.delay_roots import (
+    LinearDelayEquation,
+    characteristic_roots,
+    rightmost_root,
+    stability_crossing,
+)
 from rigdyn.analysis.peaks import Extrema, ValueRange, find_peaks, find_valleys, value_range
 from rigdyn.analysis.periodicity import UNCLASSIFIED, Periodicity, classify_period
 from rigdyn.analysis.poincare import section_crossings, stroboscopic
@@ -32,6 +38,7 @@ __all__ = [
     "Extrema",
     "HistogramDensity",
     "KernelDensity",
+    "LinearDelayEquation",
     "MeanEstimate",
     "Periodicity",
     "PowerSpectrum",
@@ -39,6 +46,7 @@ __all__ = [
     "QuantileEstimate",
     "ValueRange",
     "amplitude_spectrum",
+    "characteristic_roots",
     "classify_period",
     "dominant_frequency",
     "find_peaks",
@@ -49,8 +57,10 @@ __all__ = [
     "power_spectral_density",
     "proportion_interval",
     "quantile_interval",
+    "rightmost_root",
     "sample_interval",
     "section_crossings",
+    "stability_crossing",
     "stroboscopic",
     "value_range",
 ]
