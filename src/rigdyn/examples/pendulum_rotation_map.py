@@ -43,6 +43,14 @@ class RotationMapConfig(Config):
                              "low < high")
         return bounds
 
+    def model_parameters(self) -> dict:
+        """The parameter set at the map's first point (lowest amplitude and frequency; the axes sweep the drive)."""
+        from rigdyn.examples.driven_pendulum import DrivenPendulumParams
+
+        p = self.point
+        return {"pendulum": DrivenPendulumParams(p.damping_per_s, p.stiffness_per_s2, self.amplitude_rad_s2[0],
+                                                 self.frequency_rad_s[0])}
+
 
 class PendulumRotationMap:
     id = "example.rotation_map"

@@ -298,16 +298,17 @@ def rotation_controller(params: RotationControlParams | None = None, *, max_lag:
 
 
 def controlled_pendulum(pendulum: PendulumParams | None = None, forcing: HarmonicForcing | None = None,
-                        controller: RotationControlParams | None = None) -> System:
+                        controller: RotationControlParams | None = None, *, hold: float = SAMPLE_PERIOD) -> System:
     """The rig under the rotation controller: plant + controller as one System (SI).
 
     The ramp guards are always present, so every forcing, law and gain shares one compiled loop;
-    ``max_lag`` follows the forcing's longest period.
+    ``max_lag`` follows the forcing's longest period. ``hold`` [s] is the controller's zero-order hold
+    (1 ms on the rig; part of the loop's structure: another value compiles another loop).
     """
     forcing = forcing or HarmonicForcing()
     plant = pendulum_system(pendulum, forcing, ramp_guards=True)
-    max_lag = 1.05 / forcing.lowest_frequency + 2 * SAMPLE_PERIOD
-    return closed_loop(plant, rotation_controller(controller, max_lag=max_lag))
+    max_lag = 1.05 / forcing.lowest_frequency + 2 * hold
+    return closed_loop(plant, rotation_controller(controller, max_lag=max_lag, sample_period=hold))
 
 
 def loop_params(pendulum: PendulumParams, forcing: HarmonicForcing, controller: RotationControlParams) -> np.ndarray:

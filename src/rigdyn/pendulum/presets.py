@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from rigdyn.errors import ConfigError
 from rigdyn.pendulum.control import Law, LagRule, RotationControlParams, SpeedRule, SwitchOff
-from rigdyn.pendulum.model import PendulumParams
+from rigdyn.pendulum.model import RIG_LENGTH, PendulumParams
 
 __all__ = ["CONTROLLERS", "HARMONIC_GAMMA", "MOTOR_LIMIT", "WAVE_GAMMA", "controller", "rig"]
 
@@ -32,9 +32,10 @@ CONTROLLERS = tuple(_CONTROLLERS)
 NEEDS_ORBIT = ("bang_bang_orbit", "velocity_comparison", "velocity_comparison_halves", "velocity_comparison_literal")
 
 
-def rig(gamma: float = HARMONIC_GAMMA) -> PendulumParams:
-    """The rig pendulum (l = 0.271 m, g = 9.81 m/s^2) with nondimensional damping ``gamma``."""
-    return PendulumParams().with_gamma(gamma)
+def rig(gamma: float = HARMONIC_GAMMA, length: float = RIG_LENGTH) -> PendulumParams:
+    """The rig pendulum (l = 0.271 m unless ``length`` [m] is given, g = 9.81 m/s^2) with nondimensional
+    damping ``gamma`` (c/m = gamma w_n)."""
+    return PendulumParams(length=length).with_gamma(gamma)
 
 
 def controller(name: str, *, orbit=None, gain: float | None = None, limit: float = MOTOR_LIMIT,

@@ -27,10 +27,11 @@ from numpy.typing import NDArray
 from rigdyn.analysis.statistics import (
     histogram_density, kernel_density, mean_interval, proportion_interval, quantile_interval,
 )
-from rigdyn.config import Config, distinct
+from rigdyn.config import Config, FieldError, distinct
 from rigdyn.core.system import Variable
 from rigdyn.errors import ConfigError
 from rigdyn.execute import Execution, Job, task_threads
+from rigdyn.pendulum.model import RIG_LENGTH, PendulumParams
 from rigdyn.pendulum.predictive import PredictiveControl, WaveRuns, run_wave_pendulums
 from rigdyn.pendulum.waves import (
     INITIAL_ANGLE_STREAM, INITIAL_RATE_STREAM, PEAK_FREQUENCY, WAVE_GAMMA, initial_states, member_phases,
@@ -38,7 +39,7 @@ from rigdyn.pendulum.waves import (
 )
 from rigdyn.waves import PHASE_STREAM, ScaledWave, elevation, table_6_1, table_6_1_wave
 
-__all__ = ["CASES", "ControlConfig", "WaveCaseConfig", "WaveStudyConfig", "case_job", "case_summary",
+__all__ = ["CASES", "ControlConfig", "CustomWaveCase", "WaveCaseConfig", "WaveStudyConfig", "case_job", "case_summary",
            "example_runs", "paired_gain", "run_study", "wave_case_chunk"]
 
 CASES = ("a", "b", "c", "d", "e", "f")
@@ -60,6 +61,37 @@ class ControlConfig(Config):
     motor_limit: pydantic.PositiveFloat | None = None  # |u| limit [1]; None: unlimited
 
 
+class CustomWaveCase(Config):
+    """A wave case of one's own beside the Table 6.1 rows: a name and the four values of a row.
+
+    Attributes
+    ----------
+    name : str
+        The case's label in the Dataset and in the quantities (not a Table 6.1 letter a-f).
+    p : float
+        Forcing amplitude p [1] (wave height over pendulum length).
+    cutoff_rad_s : float
+        Cut-off frequency w_r of the scaled wave [rad/s] (rig time).
+    components : int
+        Number of wave components r (>= 2).
+    gain_per_s2 : float
+        Wait-and-act gain k [1/s^2] (Table 6.1's k; ``control.gain`` overrides it as for the rows).
+    """
+
+    name: str = pydantic.Field(pattern=r"^[A-Za-z0-9_]+$", min_length=1, max_length=40)
+    p: pydantic.PositiveFloat
+    cutoff_rad_s: pydantic.PositiveFloat
+    components: int = pydantic.Field(ge=2, le=1000)
+    gain_per_s2: pydantic.NonNegativeFloat = 10.0
+
+    @pydantic.field_validator("name")
+    @classmethod
+    def _not_a_row(cls, name: str) -> str:
+        if name in CASES:
+            raise ValueError("a name other than the Table 6.1 cases a-f (letters, digits, _)")
+        return name
+
+
 class WaveCaseConfig(Config):
     """One case: its wave, the pendulum, the run and the controller (SI; p, gamma, R non-dimensional)."""
 
@@ -70,6 +102,7 @@ class WaveCaseConfig(Config):
     gain: pydantic.NonNegativeFloat = 10.0  # k of Table 6.1 [1/s^2]
     control: ControlConfig = ControlConfig()
     gamma: pydantic.NonNegativeFloat = WAVE_GAMMA
+    length_m: pydantic.PositiveFloat = RIG_LENGTH  # pendulum length l [m]: w_n = sqrt(g / l) scales the wave
     duration_s: pydantic.PositiveFloat = 100.0
     step_s: pydantic.PositiveFloat = 1e-3
     initial: Literal["random", "rotating", "rest"] = "random"
@@ -85,7 +118,19 @@ class WaveCaseConfig(Config):
     def wave(self) -> ScaledWave:
         """The scaled wave of this case (b_k, nu_k on tau)."""
         return table_6_1_wave(self.p, self.cutoff_rad_s, self.components, frequency_target=self.frequency_target,
-                              height=self.height, amplitude_rule=self.amplitude_rule)
+                              height=self.height, amplitude_rule=self.amplitude_rule, length=self.length_m)
+
+    def row(self) -> tuple[float, float, int]:
+        """(p, w_r [rad/s], r): what decides whether the wave can be scaled."""
+        return (self.p, self.cutoff_rad_s, self.components)
+
+    def pendulum(self) -> PendulumParams:
+        """The pendulum of this case (SI): length l, damping gamma w_n."""
+        return PendulumParams(length=self.length_m).with_gamma(self.gamma)
+
+    def model_parameters(self) -> dict:
+        """The parameter sets of this case's runs: pendulum, wave and controller."""
+        return {"pendulum": self.pendulum(), f"wave_{self.case}": self.wave(), f"control_{self.case}": self.controller()}
 
     def controller(self) -> PredictiveControl:
         c = self.control
@@ -97,10 +142,12 @@ class WaveCaseConfig(Config):
 class WaveStudyConfig(Config):
     """Figs 6.23-6.24: the Table 6.1 cases, N realisations each, uncontrolled and controlled."""
 
-    cases: tuple[CaseName, ...] = pydantic.Field(CASES, min_length=1)
+    cases: tuple[CaseName, ...] = CASES  # Table 6.1 rows
+    custom_cases: tuple[CustomWaveCase, ...] = ()  # cases of one's own, after the rows
     realisations: int = pydantic.Field(1000, ge=2, le=10_000_000)
     control: ControlConfig = ControlConfig()
     gamma: pydantic.NonNegativeFloat = WAVE_GAMMA
+    length_m: pydantic.PositiveFloat = RIG_LENGTH  # pendulum length l [m]
     duration_s: pydantic.PositiveFloat = 100.0  # 100 s of rig time (tau2 = 601.7)
     step_s: pydantic.PositiveFloat = 1e-3
     initial: Literal["random", "rotating", "rest"] = "random"
@@ -123,39 +170,70 @@ class WaveStudyConfig(Config):
     def _distinct(cls, cases: tuple[str, ...]) -> tuple[str, ...]:
         return distinct(cases, "a Table 6.1 case 'a'-'f'")  # one job and one coordinate per case
 
+    @pydantic.field_validator("custom_cases")
+    @classmethod
+    def _distinct_names(cls, cases: tuple[CustomWaveCase, ...]) -> tuple[CustomWaveCase, ...]:
+        names = [c.name for c in cases]
+        for i, name in enumerate(names):
+            if name in names[:i]:  # the case coordinate of the Dataset is the name
+                raise FieldError((i, "name"), name, f"a name not used by an earlier case ({', '.join(names[:i])})")
+        return cases
+
     @pydantic.model_validator(mode="after")
     def _cases_run(self) -> "WaveStudyConfig":
         # what each case's job checks when it starts, checked now: the step, and a wave whose scaling
         # holds (with amplitude_rule = 'midpoint' w_1 is not the dominant component of the wave)
         self.require_order("step_s", "duration_s", unit="s")
-        for case in self.cases:
-            problem = _wave_problem(case, self.amplitude_rule, self.frequency_target, self.height)
+        self.require(bool(self.cases or self.custom_cases), {
+            "cases": "at least one Table 6.1 case 'a'-'f' (or a custom_cases entry)",
+            "custom_cases": "at least one case (or a Table 6.1 case in cases)"})
+        for case in self.case_names():
+            problem = _wave_problem(self.case_config(case).row(), self.amplitude_rule, self.frequency_target,
+                                    self.height, self.length_m)
             if problem is not None:
                 rules = f"amplitude_rule = {self.amplitude_rule!r}, frequency_target = {self.frequency_target!r}"
                 self.require(False, {
-                    "amplitude_rule": f"a rule under which the wave of Table 6.1 case {case} scales with "
+                    "amplitude_rule": f"a rule under which the wave of case {case} scales with "
                                       f"frequency_target = {self.frequency_target!r} (frequency_target allows only "
                                       f"{problem})",
-                    "frequency_target": f"{problem} (Table 6.1 case {case})",
-                    "height": f"a height for which the wave of Table 6.1 case {case} scales with {rules}"})
+                    "frequency_target": f"{problem} (case {case})",
+                    "height": f"a height for which the wave of case {case} scales with {rules}"})
         return self
 
+    def case_names(self) -> list[str]:
+        """The cases run, in order: the Table 6.1 rows, then the custom cases."""
+        return [*self.cases, *(c.name for c in self.custom_cases)]
+
     def case_config(self, case: str) -> WaveCaseConfig:
-        """The job config of one case (Table 6.1 row plus the common settings)."""
-        row = table_6_1()[case]
-        return WaveCaseConfig(case=case, p=row.p, cutoff_rad_s=row.cutoff_rad_s, components=row.components,
-                              gain=row.gain, control=self.control, gamma=self.gamma, duration_s=self.duration_s,
-                              step_s=self.step_s, initial=self.initial, amplitude_rule=self.amplitude_rule,
-                              frequency_target=self.frequency_target, height=self.height)
+        """The job config of one case (its Table 6.1 row or custom values, plus the common settings)."""
+        custom = {c.name: c for c in self.custom_cases}
+        if case in custom:
+            c = custom[case]
+            values = {"p": c.p, "cutoff_rad_s": c.cutoff_rad_s, "components": c.components, "gain": c.gain_per_s2}
+        else:
+            row = table_6_1()[case]
+            values = {"p": row.p, "cutoff_rad_s": row.cutoff_rad_s, "components": row.components, "gain": row.gain}
+        return WaveCaseConfig(case=case, **values, control=self.control, gamma=self.gamma, length_m=self.length_m,
+                              duration_s=self.duration_s, step_s=self.step_s, initial=self.initial,
+                              amplitude_rule=self.amplitude_rule, frequency_target=self.frequency_target,
+                              height=self.height)
+
+    def model_parameters(self) -> dict:
+        """The parameter sets of the runs: the pendulum, and each case's wave and controller."""
+        out: dict = {}
+        for case in self.case_names():
+            out |= self.case_config(case).model_parameters()
+        return out
 
 
 @functools.lru_cache(maxsize=256)
-def _wave_problem(case: str, amplitude_rule: str, frequency_target: str, height: str) -> str | None:
-    """Why the scaled wave of a Table 6.1 case cannot be built with these readings (None: it can)."""
-    row = table_6_1()[case]
+def _wave_problem(row: tuple[float, float, int], amplitude_rule: str, frequency_target: str, height: str,
+                  length: float = RIG_LENGTH) -> str | None:
+    """Why the scaled wave of a case (p, w_r, r) cannot be built with these readings (None: it can)."""
+    p, cutoff, components = row
     try:
-        table_6_1_wave(row.p, row.cutoff_rad_s, row.components, frequency_target=frequency_target, height=height,
-                       amplitude_rule=amplitude_rule)
+        table_6_1_wave(p, cutoff, components, frequency_target=frequency_target, height=height,
+                       amplitude_rule=amplitude_rule, length=length)
     except ConfigError as error:
         return error.allowed
     return None
@@ -287,7 +365,7 @@ def run_study(config: WaveStudyConfig, *, workers: int | None = None,
         Attributes: the seed, the random streams and each case job's config hash.
     """
     execution = execution or Execution.local(workers)
-    cases = list(config.cases)
+    cases = config.case_names()
     arrays, seconds, hashes = {}, {}, {}
     for case in cases:
         job = case_job(config.case_config(case), config.realisations, config.seed)

@@ -27,7 +27,7 @@ from rigdyn.core.random import member_keys, uniforms
 from rigdyn.errors import ConfigError
 from rigdyn.integrate.ensemble import simulate_ensemble
 from rigdyn.integrate.solution import EnsembleResult
-from rigdyn.pendulum.control import RotationControlParams, controlled_pendulum, loop_params
+from rigdyn.pendulum.control import SAMPLE_PERIOD, RotationControlParams, controlled_pendulum, loop_params
 from rigdyn.pendulum.model import EFFORT, IMPULSE, OMEGA, THETA, HarmonicForcing, PendulumParams, initial_state
 
 __all__ = ["PHASE_STREAM", "THETA_STREAM", "initiated", "initiation_study", "kept_rotation", "mean_abs_u",
@@ -47,7 +47,8 @@ def rest_starts(members: int, seed: int, *, theta_half_width: float = 0.05) -> t
 
 def run_trials(pendulum: PendulumParams, forcings: Sequence[HarmonicForcing],
                controllers: Sequence[RotationControlParams], starts: np.ndarray, duration: float, *,
-               seed: int, save_interval: float = 0.01, workers: int | None = None) -> EnsembleResult:
+               seed: int, save_interval: float = 0.01, workers: int | None = None,
+               hold: float = SAMPLE_PERIOD) -> EnsembleResult:
     """Run one trial per member: forcing, controller and start (theta [rad], omega [rad/s]) per row.
 
     Parameters
@@ -66,6 +67,8 @@ def run_trials(pendulum: PendulumParams, forcings: Sequence[HarmonicForcing],
         Time between saved states [s], a multiple of the 1 ms step.
     workers : int, optional
         Threads.
+    hold : float
+        The controller's zero-order hold [s], a multiple of the 1 ms step (1 ms on the rig).
     """
     n = len(forcings)
     if len(controllers) != n or len(starts) != n or n == 0:
@@ -73,8 +76,11 @@ def run_trials(pendulum: PendulumParams, forcings: Sequence[HarmonicForcing],
     save_every = int(round(save_interval / STEP))
     if save_every < 1 or abs(save_every * STEP - save_interval) > 1e-9:
         raise ConfigError("save_interval", save_interval, f"a multiple of {STEP} s")
+    every = int(round(hold / STEP))
+    if every < 1 or abs(every * STEP - hold) > 1e-9:
+        raise ConfigError("hold", hold, f"a multiple of the {STEP} s step [s]")
     slowest = min(forcings, key=lambda f: f.lowest_frequency)
-    system = controlled_pendulum(pendulum, slowest)
+    system = controlled_pendulum(pendulum, slowest, hold=hold)
     rows = np.array([loop_params(pendulum, f, c) for f, c in zip(forcings, controllers)])
     x0 = np.array([initial_state(th, om, f) for (th, om), f in zip(starts, forcings)])
     return simulate_ensemble(system, x0, (0.0, duration), STEP, params=rows, seed=seed, save_every=save_every,
@@ -127,7 +133,7 @@ def _attrs(units: str, long_name: str) -> dict:
 def initiation_study(pendulum: PendulumParams, controllers: Sequence[str], frequencies: Sequence[float],
                      p_values: Sequence[float], *, trials: int, duration: float, window: float, seed: int,
                      save_interval: float = 0.05, examples: bool = False, options: dict | None = None,
-                     workers: int | None = None):
+                     workers: int | None = None, hold: float = SAMPLE_PERIOD):
     """Initiation from near rest for every controller x frequency [Hz] x p, as one ensemble.
 
     Trial i starts from the same theta0 ~ U(-0.05, 0.05) rad (theta'0 = 0) and forcing phase
@@ -172,7 +178,7 @@ def initiation_study(pendulum: PendulumParams, controllers: Sequence[str], frequ
                     starts.append((theta0[i], 0.0))
                     runnable.append(ok)
     result = run_trials(pendulum, forcings, laws, np.array(starts), duration, seed=seed,
-                        save_interval=save_interval, workers=workers)
+                        save_interval=save_interval, workers=workers, hold=hold)
     success, direction = initiated(result, [fo.frequency for fo in forcings], window=window)
     effort = mean_abs_u(result)
     runnable = np.array(runnable)

@@ -27,7 +27,10 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from rigdyn.config import Config, FieldError, distinct
+from rigdyn.core.system import Params
 from rigdyn.pendulum import presets
+from rigdyn.pendulum.control import FOURIER_HARMONICS, SAMPLE_PERIOD
+from rigdyn.pendulum.model import RIG_LENGTH, PendulumParams, harmonic_forcing
 from rigdyn.pendulum.trials import STEP, initiation_study
 from rigdyn.plots import pendulum as plots
 from rigdyn.scenarios.base import Quantity, provenance
@@ -40,14 +43,24 @@ ControllerName = Literal["none", "bang_bang", "bang_bang_orbit", "velocity_compa
 
 
 class InitiationConfig(Config):
-    """Initiation trials (SI; p and gains nondimensional as in the thesis)."""
+    """Initiation trials (SI; p and gains nondimensional as in the thesis).
 
+    The pendulum: ``length_m`` [m] and ``gamma`` (c/m = gamma w_n); the controller: ``motor_limit`` (|u| <=
+    limit, u = motor torque / m g l), ``hold_s`` (zero-order hold [s], a multiple of the 1 ms step), the
+    gains, the switch-off settings and the noise half-widths.
+    """
+
+    length_m: pydantic.PositiveFloat = RIG_LENGTH  # pendulum length l [m], thesis section 6.2
     gamma: pydantic.NonNegativeFloat = 0.03  # nondimensional damping (spec, harmonic studies)
     motor_limit: pydantic.PositiveFloat = 0.3  # |u| <= limit (spec)
+    hold_s: pydantic.PositiveFloat = SAMPLE_PERIOD  # the controller's zero-order hold [s] (1 ms on the rig)
     bang_bang_gain: pydantic.NonNegativeFloat = 0.3  # k of Eq. 6.5
     velocity_comparison_gain: pydantic.NonNegativeFloat = 0.3  # k of Eq. 6.7
     tdf_gain: pydantic.NonNegativeFloat = 0.1  # k of Eq. 6.10
     orbit_tolerance: pydantic.PositiveFloat = 0.3  # distance for the orbit-matched switch-off [1]
+    revolutions: pydantic.PositiveFloat = 1.0  # full revolutions before bang-bang's switch-off [1]
+    control_noise: pydantic.NonNegativeFloat = 0.0  # half-width of uniform noise on u [1]
+    excitation_noise: pydantic.NonNegativeFloat = 0.0  # half-width of uniform noise on Y_tt / g [1]
     tdf_lag: Literal["current", "fixed"] = "current"  # the current forcing period, or fixed_lag_s
     fixed_lag_s: pydantic.PositiveFloat = 0.5
     controllers: tuple[ControllerName, ...] = pydantic.Field(
@@ -67,7 +80,7 @@ class InitiationConfig(Config):
         what = {"controllers": "a controller", "frequencies_hz": "a frequency > 0 [Hz]", "p_values": "a p > 0"}
         return distinct(values, what[info.field_name])  # each item is one coordinate of the Dataset
 
-    @pydantic.field_validator("save_interval_s")
+    @pydantic.field_validator("save_interval_s", "hold_s")
     @classmethod
     def _whole_steps(cls, value: float) -> float:
         return whole_steps(value)
@@ -76,6 +89,35 @@ class InitiationConfig(Config):
     def _window_inside(self):
         self.require_order("window_s", "duration_s", strict=True, unit="s")
         return self
+
+    def pendulum(self) -> PendulumParams:
+        """The pendulum of the trials (SI)."""
+        return presets.rig(self.gamma, self.length_m)
+
+    def model_parameters(self) -> dict[str, Params]:
+        """The parameter sets of the trials: the pendulum, the forcing of the first case (f, p) at phase 0 (each
+        trial draws its phase) and each controller; the period-1 orbit that velocity comparison and the
+        orbit-matched switch-off read is computed at run time from the forcing and is left at zero here."""
+        pendulum = self.pendulum()
+        forcing = harmonic_forcing(self.p_values[0], frequency=self.frequencies_hz[0], pendulum=pendulum)
+        out: dict[str, Params] = {"pendulum": pendulum, "forcing": forcing}
+        options = controller_options(self)
+        for name in self.controllers:
+            orbit = _NO_ORBIT if name in presets.NEEDS_ORBIT else None
+            out[f"controller_{name}"] = presets.controller(name, orbit=orbit, natural_frequency=pendulum.natural_frequency,
+                                                           **options[name])
+        return out
+
+
+class _NoOrbit:
+    """A stand-in for the period-1 orbit where only the controller's settings are wanted (no orbit is solved)."""
+
+    velocity_at_bottom = velocity_at_top = 0.0
+    fourier = (0.0,) * (2 * FOURIER_HARMONICS + 1)
+    pendulum = None
+
+
+_NO_ORBIT = _NoOrbit()
 
 
 def whole_steps(save_interval: float) -> float:
@@ -89,10 +131,11 @@ def whole_steps(save_interval: float) -> float:
 
 def controller_options(config: InitiationConfig) -> dict:
     """Per-controller keyword arguments of :func:`rigdyn.pendulum.presets.controller`."""
-    common = {"limit": config.motor_limit}
+    common = {"limit": config.motor_limit, "control_noise": config.control_noise,
+              "excitation_noise": config.excitation_noise}
     return {
         "none": common,
-        "bang_bang": common | {"gain": config.bang_bang_gain},
+        "bang_bang": common | {"gain": config.bang_bang_gain, "revolutions": config.revolutions},
         "bang_bang_orbit": common | {"gain": config.bang_bang_gain, "orbit_tolerance": config.orbit_tolerance},
         "velocity_comparison": common | {"gain": config.velocity_comparison_gain},
         "velocity_comparison_halves": common | {"gain": config.velocity_comparison_gain},
@@ -104,10 +147,10 @@ def controller_options(config: InitiationConfig) -> dict:
 
 def run_initiation(config: InitiationConfig, *, workers: int, examples: bool) -> xr.Dataset:
     """The initiation study of ``config`` as a Dataset with provenance."""
-    ds = initiation_study(presets.rig(config.gamma), config.controllers, config.frequencies_hz, config.p_values,
+    ds = initiation_study(config.pendulum(), config.controllers, config.frequencies_hz, config.p_values,
                           trials=config.trials, duration=config.duration_s, window=config.window_s,
                           seed=config.seed, save_interval=config.save_interval_s, examples=examples,
-                          options=controller_options(config), workers=workers)
+                          options=controller_options(config), workers=workers, hold=config.hold_s)
     return ds.assign_attrs(provenance(config, seed=config.seed))
 
 

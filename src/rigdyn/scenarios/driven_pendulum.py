@@ -47,6 +47,11 @@ class DrivenPendulumConfig(Config):
         self.require_order("step_s", "duration_s", unit="s")  # at least one step
         return self
 
+    def model_parameters(self) -> dict[str, DrivenPendulumParams]:
+        """The parameter set of the ensemble and of its reference runs."""
+        return {"pendulum": DrivenPendulumParams(self.damping_per_s, self.stiffness_per_s2,
+                                                 self.drive_amplitude_rad_s2, self.drive_frequency_rad_s)}
+
 
 @register
 class DrivenPendulum:

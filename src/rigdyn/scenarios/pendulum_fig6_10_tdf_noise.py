@@ -16,6 +16,9 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from rigdyn.config import Config, distinct
+from rigdyn.core.system import Params
+from rigdyn.pendulum.control import SAMPLE_PERIOD
+from rigdyn.pendulum.model import RIG_LENGTH
 from rigdyn.scenarios._pendulum_trials import whole_steps
 from rigdyn.scenarios.base import Quantity, provenance
 from rigdyn.scenarios.pendulum_fig6_9_tdf_maintenance import MaintenanceConfig, Ramp, maintenance_dataset, plot_cases
@@ -23,10 +26,13 @@ from rigdyn.scenarios.registry import register
 
 
 class NoiseConfig(Config):
-    """Fig. 6.10 setup (SI; noise as a fraction of the motor limit)."""
+    """Fig. 6.10 setup (SI; noise as a fraction of the motor limit; pendulum ``length_m`` [m], ``gamma``; the
+    controller's ``motor_limit`` and zero-order hold ``hold_s`` [s])."""
 
+    length_m: pydantic.PositiveFloat = RIG_LENGTH  # pendulum length l [m]
     gamma: pydantic.NonNegativeFloat = 0.03
     motor_limit: pydantic.PositiveFloat = 0.3
+    hold_s: pydantic.PositiveFloat = SAMPLE_PERIOD  # the controller's zero-order hold [s] (1 ms on the rig)
     tdf_gain: pydantic.NonNegativeFloat = 0.1
     amplitude_m: pydantic.PositiveFloat = 0.01
     high_frequency_hz: pydantic.PositiveFloat = 2.2
@@ -45,16 +51,21 @@ class NoiseConfig(Config):
         what = {"noise_on": "where the noise goes", "controllers": "a controller"}[info.field_name]
         return distinct(values, what)  # each item is one coordinate of the Dataset
 
-    @pydantic.field_validator("save_interval_s")
+    @pydantic.field_validator("save_interval_s", "hold_s")
     @classmethod
     def _whole_steps(cls, value: float) -> float:
         return whole_steps(value)
+
+    def model_parameters(self) -> dict[str, Params]:
+        """The parameter sets of the runs with noise on ``noise_on[0]``."""
+        return _maintenance(self, self.noise_on[0]).model_parameters()
 
 
 def _maintenance(config: NoiseConfig, where: str) -> MaintenanceConfig:
     half_width = config.noise_fraction * config.motor_limit
     return MaintenanceConfig(
-        gamma=config.gamma, motor_limit=config.motor_limit, tdf_gain=config.tdf_gain,
+        length_m=config.length_m, gamma=config.gamma, motor_limit=config.motor_limit, hold_s=config.hold_s,
+        tdf_gain=config.tdf_gain,
         high_frequency_hz=config.high_frequency_hz, low_frequency_hz=config.low_frequency_hz,
         amplitudes_m=(config.amplitude_m,), ramps=(config.ramp,), controllers=config.controllers,
         control_noise=half_width if where == "control" else 0.0,

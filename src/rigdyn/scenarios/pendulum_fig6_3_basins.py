@@ -25,7 +25,8 @@ from rigdyn.config import Config, distinct
 from rigdyn.errors import ConfigError
 from rigdyn.pendulum import presets
 from rigdyn.pendulum.basins import cell_centres, pendulum_basins
-from rigdyn.pendulum.model import harmonic_forcing
+from rigdyn.core.system import Params
+from rigdyn.pendulum.model import RIG_LENGTH, PendulumParams, harmonic_forcing
 from rigdyn.pendulum.orbits import continue_in_p, find_rotating_orbit
 from rigdyn.plots import pendulum as plots
 from rigdyn.scenarios.base import Quantity, provenance
@@ -39,6 +40,7 @@ class BasinsConfig(Config):
 
     gamma: pydantic.NonNegativeFloat = 0.01
     w: pydantic.PositiveFloat = 2.0
+    length_m: pydantic.PositiveFloat = RIG_LENGTH  # pendulum length l [m]; the nondimensional basins do not move
     p_values: tuple[pydantic.PositiveFloat, ...] = pydantic.Field((0.005, 0.02, 0.08, 0.2), min_length=1)
     printed_p: tuple[pydantic.PositiveFloat, ...] = (0.005, 0.02)  # the values printed with Fig. 6.3
     n_theta: int = pydantic.Field(80, ge=2, le=5000)
@@ -62,6 +64,14 @@ class BasinsConfig(Config):
         self.require_order("record", "periods", strict=True, unit="forcing periods")
         return self
 
+    def pendulum(self) -> PendulumParams:
+        return presets.rig(self.gamma, self.length_m)
+
+    def model_parameters(self) -> dict[str, Params]:
+        """The parameter sets of the runs: the pendulum and the forcing at the first p."""
+        pendulum = self.pendulum()
+        return {"pendulum": pendulum, "forcing": harmonic_forcing(self.p_values[0], w=self.w, pendulum=pendulum)}
+
 
 def _attrs(units, long_name):
     return {"units": units, "long_name": long_name}
@@ -84,7 +94,7 @@ def _stable_orbit(pendulum, forcing, p, branch) -> tuple[float, float, float]:
 
 def basins_dataset(config: BasinsConfig, *, workers: int) -> xr.Dataset:
     """Basin labels at every p, the rotating orbit where it exists, and the branch down to its fold."""
-    pendulum = presets.rig(config.gamma)
+    pendulum = config.pendulum()
     w_n = pendulum.natural_frequency
     theta, velocity_nd = cell_centres(config.n_theta, config.n_velocity, config.velocity_max)
     start = find_rotating_orbit(pendulum, harmonic_forcing(config.continuation_from_p, w=config.w, pendulum=pendulum))

@@ -19,7 +19,9 @@ from matplotlib.figure import Figure
 
 from rigdyn.config import Config, FieldError, distinct
 from rigdyn.pendulum import presets
-from rigdyn.pendulum.model import FORCING, HarmonicForcing, OMEGA, THETA
+from rigdyn.core.system import Params
+from rigdyn.pendulum.control import SAMPLE_PERIOD, RotationControlParams
+from rigdyn.pendulum.model import FORCING, OMEGA, RIG_LENGTH, THETA, HarmonicForcing, PendulumParams
 from rigdyn.pendulum.orbits import find_rotating_orbit
 from rigdyn.pendulum.trials import kept_rotation, mean_abs_u, motor_command, run_trials
 from rigdyn.scenarios._pendulum_trials import whole_steps
@@ -44,10 +46,13 @@ class Ramp(Config):
 
 
 class MaintenanceConfig(Config):
-    """Fig. 6.9 setup (SI)."""
+    """Fig. 6.9 setup (SI): the pendulum (``length_m`` [m], ``gamma``), the controller (``motor_limit``, ``hold_s``
+    [s], gain, lag, noise) and the forcing schedules."""
 
+    length_m: pydantic.PositiveFloat = RIG_LENGTH  # pendulum length l [m], thesis section 6.2
     gamma: pydantic.NonNegativeFloat = 0.03
     motor_limit: pydantic.PositiveFloat = 0.3
+    hold_s: pydantic.PositiveFloat = SAMPLE_PERIOD  # the controller's zero-order hold [s] (1 ms on the rig)
     tdf_gain: pydantic.NonNegativeFloat = 0.1
     tdf_lag: Literal["current", "fixed"] = "current"
     fixed_lag_s: pydantic.PositiveFloat = 0.4
@@ -78,10 +83,31 @@ class MaintenanceConfig(Config):
                 raise FieldError((i, "name"), name, f"a name not used by an earlier ramp ({', '.join(names[:i])})")
         return ramps
 
-    @pydantic.field_validator("save_interval_s")
+    @pydantic.field_validator("save_interval_s", "hold_s")
     @classmethod
     def _whole_steps(cls, value: float) -> float:
         return whole_steps(value)
+
+    def pendulum(self) -> PendulumParams:
+        return presets.rig(self.gamma, self.length_m)
+
+    def forcing(self, amplitude: float, ramp: Ramp) -> HarmonicForcing:
+        """The shaker motion of one case: amplitude [m] at the high frequency, ramped by ``ramp``."""
+        return HarmonicForcing(amplitude=amplitude, frequency=self.high_frequency_hz, hold=ramp.hold_s,
+                               ramp_down=ramp.down_s, low_frequency=self.low_frequency_hz, ramp_up=ramp.up_s)
+
+    def controller(self, name: str, natural_frequency: float) -> RotationControlParams:
+        return presets.controller(name, gain=self.tdf_gain if name != "none" else None, limit=self.motor_limit,
+                                  lag=self.tdf_lag, fixed_lag=self.fixed_lag_s, control_noise=self.control_noise,
+                                  excitation_noise=self.excitation_noise, natural_frequency=natural_frequency)
+
+    def model_parameters(self) -> dict[str, Params]:
+        """The parameter sets of the runs: the pendulum, the forcing of the first case and each controller."""
+        pendulum = self.pendulum()
+        out: dict[str, Params] = {"pendulum": pendulum, "forcing": self.forcing(self.amplitudes_m[0], self.ramps[0])}
+        for name in self.controllers:
+            out[f"controller_{name}"] = self.controller(name, pendulum.natural_frequency)
+        return out
 
 
 def _attrs(units, long_name):
@@ -90,7 +116,7 @@ def _attrs(units, long_name):
 
 def maintenance_dataset(config: MaintenanceConfig, *, workers: int) -> xr.Dataset:
     """Run every amplitude x ramp x controller x realisation from the period-1 orbit at the high frequency."""
-    pendulum = presets.rig(config.gamma)
+    pendulum = config.pendulum()
     n_real = config.realisations
     shape = (len(config.amplitudes_m), len(config.ramps), len(config.controllers), n_real)
     kept, effort, effort_end, lost_at = (np.full(shape, np.nan) for _ in range(4))
@@ -101,19 +127,14 @@ def maintenance_dataset(config: MaintenanceConfig, *, workers: int) -> xr.Datase
         start = HarmonicForcing(amplitude=amplitude, frequency=config.high_frequency_hz)
         orbit = find_rotating_orbit(pendulum, start)
         for b, ramp in enumerate(config.ramps):
-            forcing = HarmonicForcing(amplitude=amplitude, frequency=config.high_frequency_hz, hold=ramp.hold_s,
-                                      ramp_down=ramp.down_s, low_frequency=config.low_frequency_hz, ramp_up=ramp.up_s)
-            laws = [presets.controller(c, gain=config.tdf_gain if c != "none" else None, limit=config.motor_limit,
-                                       lag=config.tdf_lag, fixed_lag=config.fixed_lag_s,
-                                       control_noise=config.control_noise, excitation_noise=config.excitation_noise,
-                                       natural_frequency=pendulum.natural_frequency)
-                    for c in config.controllers for _ in range(n_real)]
+            forcing = config.forcing(amplitude, ramp)
+            laws = [config.controller(c, pendulum.natural_frequency) for c in config.controllers for _ in range(n_real)]
             n = len(laws)
             # every case runs to the longest schedule (the last hold is longer for short ramps),
             # so all time series share one time axis
             result = run_trials(pendulum, [forcing] * n, laws, np.tile([orbit.theta0, orbit.omega0], (n, 1)),
                                 duration, seed=config.seed + 1000 * (a * len(config.ramps) + b),
-                                save_interval=config.save_interval_s, workers=workers)
+                                save_interval=config.save_interval_s, workers=workers, hold=config.hold_s)
             times = result.t
             end = times >= ramp.duration - ramp.end_hold_s
             omega = result.x[:, :, OMEGA]

@@ -21,6 +21,7 @@ from matplotlib.figure import Figure
 
 from rigdyn.analysis.statistics import proportion_interval, quantile_interval
 from rigdyn.config import Config
+from rigdyn.pendulum.model import PendulumParams
 from rigdyn.pendulum.predictive import run_wave_pendulums
 from rigdyn.pendulum.waves import initial_states, member_phases, running_rotation_number
 from rigdyn.scenarios.base import Quantity, provenance
@@ -56,6 +57,19 @@ class WaveExcitedPendulumConfig(Config):
         self.require_order("step_s", "duration_s", unit="s")  # at least one step
         return self
 
+    def wave(self):
+        """(spectrum, the wave scaled to the rig, p)."""
+        spectrum = PiersonMoskowitz(self.significant_height_m)
+        full = wave_components(spectrum, equal_energy(spectrum, self.components, self.cutoff_rad_s),
+                               amplitude_rule=self.amplitude_rule)
+        p = self.forcing_amplitude or self.significant_height_m / self.length_m
+        return spectrum, scale_to_rig(full, forcing_amplitude=p, spectrum=spectrum, length=self.length_m), p
+
+    def model_parameters(self) -> dict:
+        """The parameter sets of the runs: the pendulum (length, damping gamma w_n) and the scaled wave."""
+        _, rig, _ = self.wave()
+        return {"pendulum": PendulumParams(length=self.length_m).with_gamma(self.gamma), "wave": rig}
+
 
 def _mixed(theta: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     turns = (theta.max(axis=-1) - theta.min(axis=-1)) >= 2 * math.pi
@@ -73,11 +87,7 @@ class WaveExcitedPendulum:
         return WaveExcitedPendulumConfig()  # 100 waves of 100 s take about a second
 
     def run(self, config: WaveExcitedPendulumConfig, *, workers: int) -> xr.Dataset:
-        spectrum = PiersonMoskowitz(config.significant_height_m)
-        full = wave_components(spectrum, equal_energy(spectrum, config.components, config.cutoff_rad_s),
-                               amplitude_rule=config.amplitude_rule)
-        p = config.forcing_amplitude or config.significant_height_m / config.length_m
-        rig = scale_to_rig(full, forcing_amplitude=p, spectrum=spectrum, length=config.length_m)
+        spectrum, rig, p = config.wave()
         n = max(config.realisations, config.waves)
         members = np.arange(n)
         phases = member_phases(config.seed, members, config.components)

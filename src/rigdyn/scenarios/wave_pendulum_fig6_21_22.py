@@ -20,8 +20,10 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from rigdyn.analysis.statistics import proportion_interval
-from rigdyn.config import Config
-from rigdyn.pendulum.study import ROTATING, ControlConfig, WaveStudyConfig, example_runs
+from rigdyn.config import Config, FieldError
+from rigdyn.pendulum.model import RIG_LENGTH
+from rigdyn.pendulum.study import (ROTATING, ControlConfig, CustomWaveCase, WaveStudyConfig, _wave_problem,
+                                  example_runs)
 from rigdyn.scenarios.base import Quantity, provenance
 from rigdyn.scenarios.registry import register
 from rigdyn.waves import elevation
@@ -33,9 +35,12 @@ U_AXIS_TOP = 0.4  # the u axes of Figs 6.21(b) and 6.22(b) end at 0.4
 
 
 class ControlExampleConfig(Config):
-    """One Table 6.1 case, a small ensemble, uncontrolled and controlled (SI; tau = w_n t)."""
+    """One Table 6.1 case, or a ``custom`` case of one's own (p, w_r, r, k), a small ensemble, uncontrolled and
+    controlled (SI; tau = w_n t)."""
 
     case: str = "d"
+    custom: CustomWaveCase | None = None  # a case of one's own instead of the Table 6.1 row ``case``
+    length_m: pydantic.PositiveFloat = RIG_LENGTH  # pendulum length l [m]
     realisations: int = pydantic.Field(24, ge=1, le=2000)
     example: int | None = pydantic.Field(None, ge=0)  # None: the first member matching the caption
     control: ControlConfig = ControlConfig()
@@ -56,11 +61,35 @@ class ControlExampleConfig(Config):
     @pydantic.model_validator(mode="after")
     def _fits(self):
         self.require_order("step_s", "duration_s", unit="s")  # at least one step
+        self.require(self.custom is None or "case" not in self.model_fields_set, {
+            "case": "no Table 6.1 case with a custom table (the case is either a row or custom, not both)"})
+        if self.custom is not None:  # the wave must scale to the rig (as the study checks for its cases)
+            c = self.custom
+            problem = _wave_problem((c.p, c.cutoff_rad_s, c.components), "upper_edge", "dominant", "realised",
+                                    self.length_m)
+            if problem is not None:
+                raise FieldError(("custom", "cutoff_rad_s"), c.cutoff_rad_s, problem)
         if self.example is not None:  # a member that is run
             self.require(self.example < self.realisations, {
                 "example": f'a member index < realisations = {self.realisations}, or "none"',
                 "realisations": f"an integer > example = {self.example}"})
         return self
+
+
+    def study(self) -> WaveStudyConfig:
+        """The Fig. 6.23 study config that holds this case (its members are the study's)."""
+        cases = {"cases": (), "custom_cases": (self.custom,)} if self.custom is not None else {"cases": (self.case,)}
+        return WaveStudyConfig(**cases, control=self.control, gamma=self.gamma, length_m=self.length_m,
+                               duration_s=self.duration_s, step_s=self.step_s, seed=self.seed)
+
+    def case_config(self):
+        """The job config of the case run."""
+        return self.study().case_config(self.custom.name if self.custom is not None else self.case)
+
+    def model_parameters(self) -> dict:
+        """The parameter sets of the runs: pendulum, wave and controller of the case."""
+        case = self.case_config()
+        return {"pendulum": case.pendulum(), "wave": case.wave(), "control": case.controller()}
 
 
 class Fig621Config(ControlExampleConfig):
@@ -93,9 +122,7 @@ class WaveControlExample:
         return self.Config(realisations=16)
 
     def run(self, config: ControlExampleConfig, *, workers: int) -> xr.Dataset:
-        study = WaveStudyConfig(control=config.control, gamma=config.gamma, duration_s=config.duration_s,
-                                step_s=config.step_s, seed=config.seed)
-        case = study.case_config(config.case)
+        case = config.case_config()
         members = np.arange(config.realisations)
         runs, wave, phases = example_runs(case, members, config.seed, record_every=config.record_every,
                                           workers=workers)
