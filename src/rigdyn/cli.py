@@ -458,6 +458,11 @@ def _counts_line(counts: dict[str, dict[str, int]]) -> str:
     return ", ".join(parts) or "no quantities"
 
 
+from rigdyn.cli_fit import fit  # noqa: E402 - the fit commands, registered below
+
+cli.add_command(fit)
+
+
 def main() -> None:
     """Entry point of the ``rigdyn`` console script."""
     cli.main(prog_name="rigdyn")

@@ -117,7 +117,7 @@ def _synthetic_table(law: TorqueLaw, noise: float, seed: int):
 def test_fit_recovers_known_parameters_within_their_uncertainties():
     truth = table_3_3_law(2.19, "rpm")
     speed, tob, wob = _synthetic_table(truth, noise=0.05, seed=7)
-    fit = fit_torque_law(speed, tob, wob, speed_unit="rpm")
+    fit = fit_torque_law(speed, tob, wob, law_speed_unit="rpm")
     for name in ("lambda_s", "lambda_k", "lambda_d", "lambda_str"):
         assert abs(fit.fit[name] - getattr(truth, name)) <= 3 * fit.fit.error(name), name
     assert 0.5 * 0.05 < fit.rms_nm < 1.5 * 0.05  # the residual scatter is the noise put in
@@ -126,7 +126,7 @@ def test_fit_recovers_known_parameters_within_their_uncertainties():
 def test_fit_with_known_noise_gives_absolute_uncertainties():
     truth = table_3_3_law(1.57, "rpm")
     speed, tob, wob = _synthetic_table(truth, noise=0.02, seed=3)
-    fit = fit_torque_law(speed, tob, wob, speed_unit="rpm", sigma=0.02)
+    fit = fit_torque_law(speed, tob, wob, law_speed_unit="rpm", sigma=0.02)
     assert abs(fit.law.lambda_k - truth.lambda_k) <= 3 * fit.fit.error("lambda_k")
     assert np.all(fit.fit.values >= 0)  # bounds
 
@@ -134,7 +134,7 @@ def test_fit_with_known_noise_gives_absolute_uncertainties():
 def test_constant_friction_fit_is_the_mean_ratio():
     wob = np.array([900.0, 950.0, 980.0])
     tob = 2 / 3 * 0.0045 * wob
-    fit = fit_torque_law(np.array([1.0, 2.0, 3.0]), tob, wob, constant_friction=True)
+    fit = fit_torque_law(np.array([1.0, 2.0, 3.0]), tob, wob, law_speed_unit="rad/s", constant_friction=True)
     assert fit.law.lambda_k == pytest.approx(0.0045, rel=1e-10)
     assert fit.law.lambda_s == fit.law.lambda_k and fit.law.lambda_d == 0.0
 
@@ -143,5 +143,5 @@ def test_raw_table_splits_into_its_wob_levels():
     t = load_table(TABLE_3_1)
     groups = wob_groups(1000 * t["wob_kn"])
     assert [g.size for g in groups] == [6, 6]
-    fits = fit_torque_law_by_wob(t["bit_speed_rpm"] * RPM, t["tob_nm"], 1000 * t["wob_kn"])
+    fits = fit_torque_law_by_wob(t["bit_speed_rpm"] * RPM, t["tob_nm"], 1000 * t["wob_kn"], law_speed_unit="rpm")
     assert len(fits) == 2 and all(f.rms_nm < 0.5 for f in fits)

@@ -22,6 +22,7 @@ rad/s (SI) and converts it to that unit before applying the law.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, replace
 from typing import Literal
 
@@ -306,40 +307,56 @@ def _rows(speed, tob, wob) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return arrays[0], arrays[1], arrays[2]
 
 
-def fit_torque_law(speed, tob, wob, *, speed_unit: SpeedUnit = "rpm", sigma=None,
-                   constant_friction: bool = False) -> TorqueFit:
+def fit_torque_law(speed, tob, wob, *, law_speed_unit: SpeedUnit | None = None, sigma=None,
+                   constant_friction: bool = False, speed_unit: SpeedUnit | None = None) -> TorqueFit:
     """Fit the torque law (Eq. 3.1) to measured rows of (bit speed, TOB, WOB) by least squares.
 
     Each row is modelled at its own weight on bit, T_i = T_dr(w_i; W_i, lambda), with one set of
     lambdas for all rows (fit one WOB level at a time, as Table 3.3 does: see
-    :func:`fit_torque_law_by_wob`). Bounds: every lambda >= 0.
+    :func:`fit_torque_law_by_wob`). Bounds: every lambda >= 0. The decay rate makes the fit non-convex:
+    it is started from four decay lengths and the best converged fit is kept.
 
     Parameters
     ----------
     speed : array_like (n,)
-        Bit speed [rad/s], >= 0.
+        Bit speed [rad/s], >= 0: always rad/s, whatever ``law_speed_unit`` says.
     tob : array_like (n,)
         Torque on bit [N m].
     wob : array_like (n,)
         Weight on bit [N], > 0.
-    speed_unit : {'rpm', 'rad/s'}
-        The speed unit the fitted lambda_d and lambda_str refer to (Table 3.3 used rpm).
+    law_speed_unit : {'rpm', 'rad/s'}
+        The reading of the law: the speed unit its fitted lambda_d [1/unit] and lambda_str [m/unit]
+        refer to (Table 3.3 was fitted in rpm; chapter 4 reads it in rad/s, ``docs/readings.md``). It
+        changes the numbers of lambda_d and lambda_str, not the fitted curve. Required.
     sigma : float or array_like (n,), optional
         Standard deviation of each TOB [N m]; given, the covariance is absolute, otherwise it is
         scaled by the residual scatter.
     constant_friction : bool
         Fit only lambda_k of a constant torque (2/3) lambda_k W_b (the 0.94 and 0.85 kN rows).
+    speed_unit : {'rpm', 'rad/s'}, optional
+        Deprecated name of ``law_speed_unit`` (it read as the unit of ``speed``, which is rad/s).
 
     Returns
     -------
     TorqueFit
+        The best fit; check ``fit.fit.success`` and ``fit.fit.undetermined``, and
+        :func:`rigdyn.identify.result.estimate_warnings` for estimates on a bound (lambda = 0) or with a
+        standard error above 100 %.
     """
     from rigdyn.identify.fit import fit_least_squares
 
-    if speed_unit not in SPEED_SCALE:
-        raise ConfigError("speed_unit", speed_unit, "'rad/s' or 'rpm'")
+    if speed_unit is not None:
+        if law_speed_unit is not None and law_speed_unit != speed_unit:
+            raise ConfigError("speed_unit", speed_unit, f"the same as law_speed_unit = {law_speed_unit!r}, or left out")
+        warnings.warn("fit_torque_law(speed_unit=...) is deprecated: the speed is always rad/s; name the law's "
+                      "reading law_speed_unit=...", DeprecationWarning, stacklevel=2)
+        law_speed_unit = speed_unit
+    if law_speed_unit not in SPEED_SCALE:
+        raise ConfigError("law_speed_unit", law_speed_unit,
+                          "'rad/s' or 'rpm': the speed unit lambda_d and lambda_str refer to (the speed "
+                          "argument is rad/s either way)")
     w, t, W = _rows(speed, tob, wob)
-    scale = SPEED_SCALE[speed_unit]
+    scale = SPEED_SCALE[law_speed_unit]
     index = np.arange(w.size, dtype=float)
     absolute = sigma is not None
     if constant_friction:
@@ -349,7 +366,7 @@ def fit_torque_law(speed, tob, wob, *, speed_unit: SpeedUnit = "rpm", sigma=None
         fit = fit_least_squares(model, index, t, [1.5 * np.mean(t / W)], names=("lambda_k",), units=("m",),
                                 sigma=sigma, absolute_sigma=absolute, bounds=([0.0], [np.inf]))
         lam = fit["lambda_k"]
-        law = TorqueLaw(float(np.mean(W)), lam, lam, 0.0, 0.0, speed_unit)
+        law = TorqueLaw(float(np.mean(W)), lam, lam, 0.0, 0.0, law_speed_unit)
         return TorqueFit(law, fit, float(np.sqrt(np.mean(fit.residuals ** 2))))
 
     def model(i, ls, lk, ld, lstr):
@@ -370,16 +387,16 @@ def fit_torque_law(speed, tob, wob, *, speed_unit: SpeedUnit = "rpm", sigma=None
     for decay in (0.3, 1.0, 3.0, 10.0):  # multi-start over the decay rate: the fit is not convex in it
         p0 = [lam_s0, lam_k0, decay / typical, 1e-3 * lam_k0 / typical]
         try:
-            fit = fit_least_squares(model, index, t, p0, names=_FULL, units=_law_units(speed_unit), sigma=sigma,
+            fit = fit_least_squares(model, index, t, p0, names=_FULL, units=_law_units(law_speed_unit), sigma=sigma,
                                     absolute_sigma=absolute, bounds=([0.0] * 4, [np.inf] * 4))
         except (ValueError, np.linalg.LinAlgError):
             continue
-        if best is None or fit.rss < best.rss:
+        if best is None or (fit.success, -fit.rss) > (best.success, -best.rss):
             best = fit
     if best is None:
         raise ConfigError("rows", w.size, "rows the torque law can be fitted to")
     law = TorqueLaw(float(np.mean(W)), best["lambda_s"], best["lambda_k"], best["lambda_d"], best["lambda_str"],
-                    speed_unit)
+                    law_speed_unit)
     return TorqueFit(law, best, float(np.sqrt(np.mean(best.residuals ** 2))))
 
 
@@ -397,7 +414,8 @@ def fit_torque_law_by_wob(speed, tob, wob, *, tolerance: float = 300.0, **option
     """One :func:`fit_torque_law` per WOB level (Table 3.3 style); ``options`` are passed on.
 
     Levels with fewer rows than five (the four lambdas need a residual) fall back to the
-    constant-friction fit.
+    constant-friction fit. Speeds [rad/s], TOB [N m], WOB [N]; name the law's reading
+    ``law_speed_unit`` (see :func:`fit_torque_law`).
     """
     w, t, W = _rows(speed, tob, wob)
     fits = []
@@ -408,3 +426,195 @@ def fit_torque_law_by_wob(speed, tob, wob, *, tolerance: float = 300.0, **option
         kwargs = options | {"constant_friction": constant}
         fits.append(fit_torque_law(w[rows], t[rows], W[rows], sigma=s, **kwargs))
     return fits
+
+
+# ---- the torque-law identification of `rigdyn fit torque-law` ----------------------------------------
+
+def _level_label(wob: float, stem: str | None) -> str:
+    return f"{stem}: {wob / 1000:.2f} kN" if stem else f"{wob / 1000:.2f} kN"
+
+
+def identify_torque_law(records, *, law_speed_unit: SpeedUnit, tob_sigma: float | None = None,
+                        constant_friction: bool = False, levels_kn=None, wob_gap: float = 300.0,
+                        curve_points: int = 200, use: int = 1):
+    """Eq. 3.1 fitted per WOB level to measured tables of (bit speed, TOB, WOB), as Table 3.3.
+
+    Parameters
+    ----------
+    records : xarray.Dataset or sequence of them
+        Tables (dimension ``row``) as :func:`rigdyn.identify.records.read_record` returns them, with the
+        columns ``bit_speed`` [rad/s], ``tob`` [N m] and ``wob`` [N] (SI: the file may say rpm, kN).
+        Each file's rows are split into WOB levels separately (one file, one bit and rock).
+    law_speed_unit : {'rpm', 'rad/s'}
+        The reading of the fitted law: the speed unit lambda_d and lambda_str refer to.
+    tob_sigma : float, optional
+        Standard deviation of the TOB [N m]: the covariance is then absolute; otherwise it is scaled by
+        the residual scatter of each level.
+        A column ``level`` [1] (any numbers) says which rows form a level; without it, levels are split
+        by ``wob_gap``.
+    constant_friction : bool
+        Fit every level as constant friction, T = (2/3) lambda_k W_b (levels of fewer than five rows are
+        fitted so anyway).
+    levels_kn : sequence of float, optional
+        Fit only the levels whose mean WOB lies within ``wob_gap`` of one of these [kN].
+    wob_gap : float
+        Rows whose sorted WOB differ by more than this start a new level [N].
+    curve_points : int
+        Speeds of each fitted curve in the overlay.
+    use : int
+        Which level (1-based, in the order fitted: by file, then by WOB) goes into the ``fig4.8`` snippet
+        (its WOB and law as ``[plant]`` and ``[plant.law]``).
+
+    Returns
+    -------
+    rigdyn.identify.result.Identification
+        lambda_s, lambda_k [m], lambda_d [1/(speed unit)], lambda_str [m/(speed unit)] per level, named
+        ``lambda_k[2.19 kN]``; warnings for a lambda on its bound 0 or with a standard error above 100 %.
+        The config is a ``fig4.8`` snippet with the law of level ``use``.
+
+    Raises
+    ------
+    ConfigError
+        A missing column or a unit of another quantity, a level selection that matches nothing.
+    rigdyn.identify.fit.FitError
+        A level whose fit did not converge or whose data do not determine some lambda.
+    """
+    import xarray as xr
+
+    from rigdyn.identify.fit import FitError, check_fit
+    from rigdyn.identify.records import require
+    from rigdyn.identify.result import Identification, estimate_warnings
+
+    if isinstance(records, xr.Dataset):
+        records = [records]
+    records = list(records)
+    if not records:
+        raise ConfigError("records", "none", "one or more tables of bit_speed, tob, wob")
+    if law_speed_unit not in SPEED_SCALE:
+        raise ConfigError("law_speed_unit", law_speed_unit, "'rad/s' or 'rpm'")
+    if tob_sigma is not None and not (math.isfinite(tob_sigma) and tob_sigma > 0):
+        raise ConfigError("tob_sigma", tob_sigma, "a standard deviation > 0 [N m]")
+    stems = [r.attrs.get("file", f"record {i + 1}").rsplit(".", 1)[0] for i, r in enumerate(records)]
+    names, values, units, blocks, warnings_, fits, levels, bounds_lo = [], [], [], [], [], [], [], []
+    row_data = {k: [] for k in ("bit_speed", "wob", "tob", "model", "level")}
+    wanted = None if levels_kn is None else [1000.0 * float(v) for v in levels_kn]
+    matched = set()
+    for record, stem in zip(records, stems):
+        require(record, {"bit_speed": "rad/s", "tob": "N m", "wob": "N"}, minimum=1, time_series=False)
+        w, t, W = _rows(record["bit_speed"].values, record["tob"].values, record["wob"].values)
+        if "level" in record.data_vars:  # the file says which rows form a level
+            require(record, {"level": "1"})
+            marks = record["level"].values
+            groups = [np.flatnonzero(marks == m) for m in dict.fromkeys(marks)]
+        else:
+            groups = wob_groups(W, wob_gap)
+        for rows in groups:
+            mean_wob = float(np.mean(W[rows]))
+            if wanted is not None:
+                hit = [i for i, v in enumerate(wanted) if abs(v - mean_wob) <= wob_gap]
+                if not hit:
+                    continue
+                matched.update(hit)
+            label = _level_label(mean_wob, stem if len(records) > 1 else None)
+            constant = constant_friction or rows.size < 5
+            if rows.size < (1 if constant and tob_sigma is not None else 2 if constant else 5):
+                raise ConfigError(f"level {label}", f"{rows.size} rows", "at least 2 rows (5 for the four lambdas)")
+            sigma = None if tob_sigma is None else np.full(rows.size, tob_sigma)
+            fit = fit_torque_law(w[rows], t[rows], W[rows], law_speed_unit=law_speed_unit, sigma=sigma,
+                                 constant_friction=constant)
+            if fit.fit.undetermined:
+                raise FitError(f"level {label}: the data do not determine {', '.join(fit.fit.undetermined)} (the "
+                               "Jacobian is rank-deficient at the estimate); fit the level with --constant-friction "
+                               "if its torque does not vary with speed, or leave it out with --levels")
+            check_fit(fit.fit, what=f"level {label}: the torque-law fit",
+                      remedy="check the level's rows (speeds >= 0, torque in N m) or fit it with --constant-friction")
+            law = fit.law
+            level_names = tuple(f"{n}[{label}]" for n in _FULL)
+            full_values = np.array([law.lambda_s, law.lambda_k, law.lambda_d, law.lambda_str])
+            cov = np.zeros((4, 4))
+            if constant:  # lambda_s := lambda_k and no decay: one estimate, shown in both places
+                cov[:2, :2] = fit.fit.covariance[0, 0]
+                level_warnings = estimate_warnings((level_names[1],), fit.fit.values, fit.fit.stderr,
+                                                   (np.zeros(1), np.full(1, np.inf)))
+            else:
+                cov = fit.fit.covariance
+                level_warnings = estimate_warnings(level_names, fit.fit.values, fit.fit.stderr,
+                                                   (np.zeros(4), np.full(4, np.inf)))
+            names += level_names
+            values.append(full_values)
+            blocks.append(cov)
+            units += _law_units(law_speed_unit)
+            warnings_ += [f"level {label}: {m}" for m in level_warnings]
+            fits.append(fit.fit)
+            levels.append({"label": label, "wob": law.wob, "rows": int(rows.size), "constant": constant,
+                           "ok": not level_warnings, "law": law, "rms": fit.rms_nm, "file": stem})
+            row_data["bit_speed"] += list(w[rows])
+            row_data["wob"] += list(W[rows])
+            row_data["tob"] += list(t[rows])
+            row_data["model"] += [float(slip_torque(wi, law.with_wob(Wi))) for wi, Wi in zip(w[rows], W[rows])]
+            row_data["level"] += [len(levels) - 1] * rows.size
+    if wanted is not None and len(matched) < len(wanted):
+        missing = [f"{wanted[i] / 1000:g}" for i in range(len(wanted)) if i not in matched]
+        found = ", ".join(f"{float(np.mean(W[g])) / 1000:.2f}" for r in records
+                          for W in [r["wob"].values] for g in wob_groups(W, wob_gap))
+        raise ConfigError("--levels", ", ".join(missing), f"WOB levels of the data [kN]: {found}")
+    values = np.concatenate(values)
+    covariance = _block_diagonal(blocks)
+    stderr = np.sqrt(np.diag(covariance))
+    speed_max = max(float(np.max(r["bit_speed"].values)) for r in records)
+    speed = np.linspace(0.0, 1.05 * speed_max, curve_points)
+    curves = np.array([slip_torque(speed, lv["law"]) for lv in levels])
+    measured = np.array(row_data["tob"])
+    model = np.array(row_data["model"])
+    overlay = xr.Dataset(
+        {
+            "bit_speed": ("row", row_data["bit_speed"], {"units": "rad/s", "long_name": "measured bit speed"}),
+            "wob": ("row", row_data["wob"], {"units": "N", "long_name": "measured weight on bit"}),
+            "tob": ("row", measured, {"units": "N m", "long_name": "measured torque on bit"}),
+            "model_tob": ("row", model, {"units": "N m", "long_name": "Eq. 3.1 at the row's speed and WOB"}),
+            "residual": ("row", measured - model, {"units": "N m", "long_name": "measured - model"}),
+            "row_level": ("row", row_data["level"], {"units": "1", "long_name": "index of the row's WOB level"}),
+            "level_wob": ("level", [lv["wob"] for lv in levels], {"units": "N", "long_name": "mean WOB of the level"}),
+            "level_ok": ("level", [int(lv["ok"]) for lv in levels],
+                         {"units": "1", "long_name": "1: every lambda identified, 0: not identified"}),
+            "curve": (("level", "speed"), curves, {"units": "N m", "long_name": "fitted T_dr (Eq. 3.1)"}),
+        },
+        coords={"row": ("row", np.arange(1, measured.size + 1), {"units": "1", "long_name": "fitted row"}),
+                "level": ("level", [lv["label"] for lv in levels], {"units": "1", "long_name": "WOB level"}),
+                "speed": ("speed", speed, {"units": "rad/s", "long_name": "bit speed"})},
+    )
+    if not 1 <= use <= len(levels):
+        raise ConfigError("--use", use, f"a level number 1 to {len(levels)} (in the order fitted)")
+    chosen = levels[use - 1]["law"]
+    config = {"scenario": "fig4.8",
+              "note": f"the law of level {levels[use - 1]['label']} (--use {use}) in the 2-DOF rig of Fig. 4.8; "
+                      "the others: " + ("; ".join(
+                          f"{lv['label']}: lambda_s {lv['law'].lambda_s:.6g}, lambda_k {lv['law'].lambda_k:.6g}, "
+                          f"lambda_d {lv['law'].lambda_d:.6g}, lambda_str {lv['law'].lambda_str:.6g}"
+                          for i, lv in enumerate(levels) if i != use - 1) or "none"),
+              "plant": {"wob_n": float(chosen.wob),
+                        "law": {"lambda_s_m": chosen.lambda_s, "lambda_k_m": chosen.lambda_k,
+                                "lambda_d_per_speed_unit": chosen.lambda_d,
+                                "lambda_str_m_per_speed_unit": chosen.lambda_str, "speed_unit": law_speed_unit}}}
+    settings = {"law_speed_unit": law_speed_unit, "tob_sigma_nm": tob_sigma,
+                "covariance": "absolute (tob_sigma)" if tob_sigma is not None else "scaled by the residual scatter",
+                "constant_friction": constant_friction, "levels_kn": None if levels_kn is None else list(levels_kn),
+                "wob_gap_n": wob_gap, "bounds": "every lambda >= 0",
+                "method": "trust-region reflective least squares, started from four decay lengths",
+                "levels": [{"label": lv["label"], "wob_n": lv["wob"], "rows": lv["rows"],
+                            "model": "constant friction" if lv["constant"] else "Eq. 3.1",
+                            "rms_residual_nm": lv["rms"]} for lv in levels]}
+    return Identification(kind="torque-law", names=tuple(names), values=values, stderr=stderr, covariance=covariance,
+                          units=tuple(units), fit=fits[0], settings=settings, overlay=overlay,
+                          config=config, warnings=tuple(warnings_), fits=tuple(fits))
+
+
+def _block_diagonal(blocks) -> np.ndarray:
+    n = sum(b.shape[0] for b in blocks)
+    out = np.zeros((n, n))
+    i = 0
+    for b in blocks:
+        k = b.shape[0]
+        out[i:i + k, i:i + k] = b
+        i += k
+    return out

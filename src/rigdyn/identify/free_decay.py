@@ -156,3 +156,125 @@ def identify_free_decay(
         damping_stderr=float(math.sqrt(cov[1, 1])), covariance=cov, natural_frequency=math.sqrt(k / inertia),
         damping_ratio=c / (2 * math.sqrt(k * inertia)), inertia=float(inertia), units=(j_unit, k_unit, c_unit),
         fit=fit)
+
+
+# ---- the free-decay identification of `rigdyn fit free-decay` -----------------------------------------
+
+_SCENARIO_FIELDS = {  # where a torsional decay's k, c and J go in a scenario's config
+    "fig4.8": ("plant", "string_stiffness_nm_per_rad", "string_damping_nms_per_rad", "bha_inertia_kgm2"),
+    "fig4.3": (None, "string_stiffness_nm_per_rad", "string_damping_nms_per_rad", "bha_inertia_kgm2"),
+}
+
+
+def identify_free_decay_record(record, *, inertia: float | None = None, mass: float | None = None,
+                               inertia_stderr: float = 0.0, signal: str | None = None, window_s=None,
+                               scenario: str = "fig4.8"):
+    """Natural frequency, damping ratio, k and c from a recorded free decay (Figs 3.15, 5.13).
+
+    Parameters
+    ----------
+    record : xarray.Dataset
+        A time series (coordinate ``time`` [s], uniformly sampled) with one signal: a displacement, an
+        angle, a speed or a sensor voltage (only its time structure is used).
+    inertia, mass : float
+        Exactly one: the moment of inertia [kg m^2] of a torsional decay (the BHA on the shaft, Fig.
+        3.15) or the mass [kg] of a translational one (the snubber ring, Fig. 5.13).
+    inertia_stderr : float
+        Standard error of the inertia or mass, propagated into k and c.
+    signal : str, optional
+        The record's variable to fit (needed when it has several).
+    window_s : (float, float), optional
+        The part of the record fitted [s]: from the release to where the decay sinks into the noise.
+    scenario : {'fig4.8', 'fig4.3'}
+        The scenario of the snippet of a torsional decay (the string's k, c and the BHA inertia).
+
+    Returns
+    -------
+    rigdyn.identify.result.Identification
+        ``natural_frequency_rad_s`` [rad/s], ``damping_ratio`` [1], the stiffness [N m/rad or N/m] and
+        damping [N m s/rad or N s/m], with the covariance propagated to first order from the fitted decay
+        rate and damped frequency (and the inertia's error).
+    """
+    import xarray as xr
+
+    from rigdyn.identify.fit import check_fit
+    from rigdyn.identify.records import cut_window, require
+    from rigdyn.identify.result import Identification, estimate_warnings
+
+    if (inertia is None) == (mass is None):
+        raise ConfigError("--inertia/--mass", "both" if inertia is not None else "neither",
+                          "exactly one: --inertia [kg m^2] for a torsional decay or --mass [kg] for a translational one")
+    kind = "torsional" if inertia is not None else "translational"
+    body = float(inertia if inertia is not None else mass)
+    name = record.attrs.get("file", "record")
+    signals = [str(v) for v in record.data_vars]
+    if signal is None:
+        if len(signals) != 1:
+            raise ConfigError("--signal", "not given", f"the variable to fit, one of {', '.join(signals) or 'none'}")
+        signal = signals[0]
+    if signal not in signals:
+        raise ConfigError("--signal", signal, f"a variable of {name}: {', '.join(signals)}")
+    require(record, {}, minimum=16, time_series=True)
+    if kind == "torsional" and scenario not in _SCENARIO_FIELDS:
+        raise ConfigError("--scenario", scenario, f"one of {', '.join(_SCENARIO_FIELDS)}")
+    record = cut_window(record, window_s, 16)
+    t = record["time"].values
+    x = record[signal].values
+    step = np.diff(t)
+    if np.ptp(step) > 1e-3 * np.mean(step):
+        raise ConfigError(f"{name}: column time", f"steps from {step.min():g} to {step.max():g} s",
+                          "a uniformly sampled record (the spectral start value needs a uniform grid)")
+    unit = record[signal].attrs["units"]
+    try:
+        result = identify_free_decay(t, x, body, inertia_stderr=inertia_stderr, kind=kind, signal_unit=unit)
+    except np.linalg.LinAlgError:
+        raise ConfigError(f"{name}: column {signal}", "no oscillation", "a decaying oscillation") from None
+    fit = check_fit(result.fit, what="the free-decay fit",
+                    remedy="fit a window from the release to where the decay sinks into the noise (--window)")
+    sigma, omega_d = fit["sigma"], abs(fit["omega_d"])
+    omega_n = math.hypot(omega_d, sigma)
+    zeta = sigma / omega_n
+    k, c = result.stiffness, result.damping
+    # first-order propagation of (sigma, omega_d, J) into (omega_n, zeta, k, c)
+    grad = np.array([[sigma / omega_n, omega_d / omega_n, 0.0],
+                     [omega_d ** 2 / omega_n ** 3, -sigma * omega_d / omega_n ** 3, 0.0],
+                     [2 * body * sigma, 2 * body * omega_d, omega_n ** 2],
+                     [2 * body, 0.0, 2 * sigma]])
+    cov_in = np.zeros((3, 3))
+    cov_in[:2, :2] = fit.covariance[3:, 3:]
+    cov_in[2, 2] = inertia_stderr ** 2
+    covariance = grad @ cov_in @ grad.T
+    j_unit, k_unit, c_unit = result.units
+    prefix = "string_" if kind == "torsional" else ""
+    names = ("natural_frequency_rad_s", "damping_ratio",
+             f"{prefix}stiffness_{'nm_per_rad' if kind == 'torsional' else 'n_per_m'}",
+             f"{prefix}damping_{'nms_per_rad' if kind == 'torsional' else 'ns_per_m'}")
+    values = np.array([omega_n, zeta, k, c])
+    stderr = np.sqrt(np.diag(covariance))
+    warnings_ = list(estimate_warnings(names, values, stderr))
+    if sigma <= 0:
+        warnings_.append(f"the record does not decay (decay rate {sigma:.3g} 1/s): not a free decay of a damped body")
+    model = x - fit.residuals
+    overlay = xr.Dataset(
+        {"measured": ("time", x, {"units": unit, "long_name": f"measured {signal}"}),
+         "model": ("time", model, {"units": unit, "long_name": "x0 + exp(-sigma t) (a cos w_d t + b sin w_d t)"}),
+         "residual": ("time", fit.residuals, {"units": unit, "long_name": "measured - model"})},
+        coords={"time": ("time", t, {"units": "s", "long_name": "time"})})
+    settings = {"window_s": [float(t[0]), float(t[-1])], "samples": int(t.size), "signal": signal, "kind": kind,
+                ("inertia_kgm2" if kind == "torsional" else "mass_kg"): body, "inertia_stderr": inertia_stderr,
+                "decay_rate_per_s": sigma, "decay_rate_stderr": fit.error("sigma"),
+                "damped_frequency_rad_s": omega_d, "damped_frequency_stderr": fit.error("omega_d"),
+                "natural_frequency_hz": omega_n / (2 * math.pi),
+                "covariance": "scaled by the residual scatter (white noise assumed)",
+                "method": "least squares of x0 + exp(-sigma t)(a cos w_d t + b sin w_d t); k = J (w_d^2 + sigma^2), "
+                          "c = 2 J sigma"}
+    if kind == "torsional":
+        table, k_field, c_field, j_field = _SCENARIO_FIELDS[scenario]
+        fields = {k_field: float(k), c_field: float(c), j_field: body}
+        config = {"scenario": scenario, **({table: fields} if table else fields)}
+    else:
+        config = {"note": "no scenario takes a translational support's k and c as config fields (the rotor "
+                          "scenarios use Table 5.2)", "stiffness_n_per_m": float(k), "damping_ns_per_m": float(c)}
+    return Identification(kind="free-decay", names=names, values=values, stderr=stderr, covariance=covariance,
+                          units=("rad/s", "1", k_unit, c_unit), fit=fit, settings=settings, overlay=overlay,
+                          config=config, warnings=tuple(warnings_), fits=(fit,))

@@ -65,12 +65,22 @@ def _continuity(law) -> float:
 
 
 def _raw_fits(config: TorqueLawConfig) -> dict[str, np.ndarray | list[str]]:
-    labels, wobs, values, errors, rms, counts = [], [], [], [], [], []
+    """One Eq. 3.1 fit per WOB level of Tables 3.1 and 3.2 (law read in rpm), and whether each is identified:
+    a fit with a lambda on its bound, undetermined or with a standard error above 100 % is not a result."""
+    from rigdyn.identify.result import estimate_warnings
+
+    labels, wobs, values, errors, rms, counts, identified, reasons = [], [], [], [], [], [], [], []
     for name, short in ((TABLE_3_1, "table3.1"), (TABLE_3_2, "table3.2")):
         t = load_table(name)
         fits = fit_torque_law_by_wob(t["bit_speed_rpm"] * RPM, t["tob_nm"], 1000.0 * t["wob_kn"],
-                                     speed_unit="rpm")
+                                     law_speed_unit="rpm")
         for fit in fits:
+            bounds = (np.zeros(len(fit.fit.names)), np.full(len(fit.fit.names), np.inf))
+            why = estimate_warnings(fit.fit.names, fit.fit.values, fit.fit.stderr, bounds)
+            if not fit.fit.success:
+                why = (f"the fit did not converge ({fit.fit.message})",) + why
+            identified.append(not why)
+            reasons.append("; ".join(why))
             labels.append(f"{short} {fit.law.wob / 1000:.2f} kN")
             wobs.append(fit.law.wob)
             law = fit.law
@@ -79,7 +89,8 @@ def _raw_fits(config: TorqueLawConfig) -> dict[str, np.ndarray | list[str]]:
             rms.append(fit.rms_nm)
             counts.append(fit.fit.residuals.size)
     return {"labels": labels, "wob": np.array(wobs), "values": np.array(values), "errors": np.array(errors),
-            "rms": np.array(rms), "counts": np.array(counts)}
+            "rms": np.array(rms), "counts": np.array(counts), "identified": np.array(identified, dtype=int),
+            "reasons": reasons}
 
 
 @register
@@ -135,6 +146,10 @@ class TorqueLawCurves:
                                 {"units": units, "long_name": "standard error (NaN: not fitted)"})
             ds["fit_rms"] = ("fit", fits["rms"], {"units": "N m", "long_name": "rms residual of the fit"})
             ds["fit_rows"] = ("fit", fits["counts"], {"units": "1", "long_name": "table rows in the fit"})
+            ds["fit_identified"] = ("fit", fits["identified"],
+                                    {"units": "1", "long_name": "1: every lambda identified; 0: not identified "
+                                                                "(on a bound, undetermined or standard error > 100 %)"})
+            ds["fit_warning"] = ("fit", fits["reasons"], {"units": "1", "long_name": "why a fit is not identified"})
         ds.attrs.update(provenance(config))
         ds.attrs["speed_unit_of_parameters"] = config.speed_unit
         ds.attrs["bit_radius_m"] = config.bit_radius_m
@@ -188,11 +203,17 @@ class TorqueLawCurves:
                 measured_points(axes[2], t["bit_speed_rpm"] * RPM, t["tob_nm"], label=label,
                                 marker="o" if name == TABLE_3_1 else "s")
             speed = np.linspace(0.0, 220 * RPM, 400)
-            for label, wob, values in zip(ds["fit"].values, ds["fit_wob"].values, ds["fit_value"].values):
+            identified = ds["fit_identified"].values if "fit_identified" in ds else np.ones(ds.sizes["fit"], int)
+            for i, (label, wob, values) in enumerate(zip(ds["fit"].values, ds["fit_wob"].values,
+                                                         ds["fit_value"].values)):
                 law = TorqueLaw(float(wob), *map(float, values), speed_unit="rpm")
-                axes[2].plot(speed / RPM, slip_torque(speed, law), lw=0.8)
+                ok = bool(identified[i])
+                axes[2].plot(speed / RPM, slip_torque(speed, law), "-" if ok else "--", lw=0.9 if ok else 0.7,
+                             color=f"C{i + 2}", label=f"fit {label}" + ("" if ok else " (not identified)"))
+            top = max(float(np.max(load_table(n)["tob_nm"])) for n in (TABLE_3_1, TABLE_3_2))
+            axes[2].set_ylim(0.0, 1.25 * top)  # the measured range: a curve that is not identified may leave it
             axes[2].set(xlabel=r"$\dot\theta_b$ [rpm]", ylabel="TOB [N m]")
-            axes[2].set_title("Eq. 3.1 fitted per WOB level to the raw tables", fontsize=9)
-            axes[2].legend(fontsize=6, frameon=False)
+            axes[2].set_title("Eq. 3.1 fitted per WOB level to the raw tables (dashed: not identified)", fontsize=9)
+            axes[2].legend(fontsize=5.5, frameon=False, ncol=2)
         fig.tight_layout()
         return fig
