@@ -126,7 +126,7 @@ class RotorScenarioConfig(Config):
     experiment : str or None
         A Table 5.1 condition (the figure of its experimental bifurcation diagram, e.g. "5.8a"): its added
         mass becomes the imbalance mass at the Table 5.1 radius; ``"none"`` keeps ``rotor``'s imbalance.
-        Exclusive with ``rotor.imbalance_mass_kg`` and ``rotor.imbalance_radius_m``.
+        Exclusive with ``rotor.imbalance_mass_kg`` and ``rotor.imbalance_radius_m`` other than Table 5.2's.
     """
 
     rotor: RotorConfig = RotorConfig()
@@ -139,11 +139,13 @@ class RotorScenarioConfig(Config):
         rotor = self.rotor
         given = rotor.model_fields_set
         if self.experiment is not None:
+            # (a value equal to Table 5.2's is what a written-out config holds: the experiment replaces it)
             for name in ("imbalance_mass_kg", "imbalance_radius_m"):
-                if name in given:
+                default = RotorConfig.model_fields[name].default
+                if name in given and getattr(rotor, name) != default:
                     raise FieldError(("rotor", name), getattr(rotor, name),
-                                     f'no value while experiment = {self.experiment!r} sets the imbalance '
-                                     '(give one of the two, or experiment = "none")')
+                                     f'{default} (Table 5.2) or no value while experiment = {self.experiment!r} sets '
+                                     'the imbalance (give one of the two, or experiment = "none")')
         if self.separation_rule == "contact":
             for name in ("ring_damping_x_ns_per_m", "ring_damping_y_ns_per_m"):
                 value = getattr(rotor, name)
