@@ -28,21 +28,24 @@ string. So the fit works on the *settled* limit cycle, phase-aligned, from a goo
    crossing in the window, t_A a simulated stick onset, and delta [s] a fitted time shift. Anchoring one
    cycle to one cycle removes the phase from the problem; delta and the parameters then fit the shape
    and the period.
-4. **Least squares** (:func:`rigdyn.identify.fit.fit_least_squares`, trust-region reflective) over
-   growing horizons (4 cycles, a third of the window, the whole window), each from the previous
-   estimate, so that a start that is off by more than the full window's basin still converges. The
-   first pass weights every channel equally; the last weights each by its noise standard deviation
-   estimated from the previous pass's residuals, so the Jacobian covariance of the last pass holds
-   for channels of different noise.
+4. **Least squares** (trust-region reflective, :func:`scipy.optimize.least_squares`) over growing
+   horizons (4 cycles, a third of the window, the whole window), each from the previous estimate, so
+   that a start outside the full window's basin still converges; every channel weighted alike. A
+   last pass, :func:`rigdyn.identify.fit.fit_least_squares`, weights each channel by its noise
+   standard deviation estimated from the residuals of the previous pass and gives the covariance
+   s^2 (J^T J)^-1, which then holds for channels of different noise.
 5. **Checks:** the data must determine every parameter (the smallest singular value of the
    column-normalised Jacobian at the start and at the estimate), the estimate must reproduce the
    record's period within 5 standard errors (else the fit sits a cycle off: non-convergence), and the
    cost at +-2 standard errors along each parameter's error direction must rise by what the Jacobian
-   predicts (within a factor 2; else a warning that the standard error is unreliable).
+   predicts (within a factor 2; else a warning that the standard error is unreliable, which makes
+   ``Identification.ok`` false).
 
-The solver differentiates by forward differences; the parameters are scaled to 1e-3 of their start
-values so that its step is 1.5e-5 of each value (and 3e-5 s of the shift), well above the integration
-noise of the event-accurate runs (``rtol`` of the config, 1e-10 by default).
+The solver differentiates by forward differences in coordinates scaled to the config values (the
+parameters divided by them, the shift by the period), so that its step of 1.5e-8 is a relative one.
+The event-accurate runs are smooth in the parameters at that scale: central differences with steps
+from 1e-9 to 1e-6 give the same standard errors to 1e-4, while forward steps of 1e-4 miss the
+curvature along the J-k valley and halve them.
 
 Supported scenarios: ``fig4.8`` (2-DOF open-loop drill-string, constant motor torque). A scenario is
 supported when a simulator from its config to the record's variables is registered in
@@ -59,17 +62,16 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+from scipy.optimize import least_squares
 
 from rigdyn.config import Config
 from rigdyn.errors import ConfigError
 from rigdyn.identify.calibration import calibrate
 from rigdyn.identify.fit import FitResult, fit_least_squares
 from rigdyn.identify.result import Identification, estimate_warnings
-from scipy.optimize import least_squares
 
 __all__ = ["SIMULATORS", "TwoDofOpenLoop", "fit_trajectory", "stick_slip_crossings"]
 
-SCALE = 1.0  # solver coordinates: parameter / config value * SCALE, shift / period * SCALE
 RANK_LIMIT = 1e-6  # smallest / largest singular value of the column-normalised Jacobian below which a fit is refused
 PERIOD_SIGMAS = 5.0  # estimate's period off the record's by more standard errors than this: not converged
 CURVATURE_RANGE = (0.5, 2.0)  # allowed ratio of the cost rise at +-2 stderr to the Jacobian's prediction
@@ -82,8 +84,9 @@ class TwoDofOpenLoop:
 
     For developers: a simulator names its ``scenario``, the record ``variables`` it simulates with their
     units, the config fields it can fit (``fittable``: path -> unit), a ``settle_s(config)`` after which
-    a run from rest is on its limit cycle, and ``cycle(config, span)`` / ``restart(...)``: the run from
-    rest and the run from a stick onset (:func:`fit_trajectory` only calls these).
+    a run from rest is on its limit cycle, ``cycle(config, span, save_at)`` (the run from rest: the anchor
+    variable at ``save_at``, the stick-onset times and the states after them) and ``restart(config, t0,
+    x0, save_at)`` (the run from such a state: every variable at ``save_at``).
     """
 
     scenario = "fig4.8"
@@ -121,7 +124,8 @@ class TwoDofOpenLoop:
         sol = solve(loop, loop_initial_state(loop), (0.0, span), save_at=save_at, rtol=config.rtol,
                     atol=config.rtol * 1e-2, z0=loop_initial_discrete(controller))
         if not sol.ok:
-            raise ConfigError("config", _describe(config, self), f"parameters the model runs with ({sol.status.message})")
+            raise ConfigError("config", _describe(config, self),
+                              f"parameters the model runs with ({sol.status.message})")
         names = [g.name for g in loop.guards]
         stick = np.array([names[g] == "stop" and m == STICK for g, m in zip(sol.event_guard, sol.event_mode_after)],
                          dtype=bool)
@@ -136,7 +140,8 @@ class TwoDofOpenLoop:
         sol = solve(loop, x0, (t0, float(save_at[-1])), save_at=save_at, rtol=config.rtol,
                     atol=config.rtol * 1e-2, mode0="stick", z0=loop_initial_discrete(controller, t0))
         if not sol.ok or sol.t.size != save_at.size:
-            raise ConfigError("config", _describe(config, self), f"parameters the model runs with ({sol.status.message})")
+            raise ConfigError("config", _describe(config, self),
+                              f"parameters the model runs with ({sol.status.message})")
         return {name: sol.x[:, self._columns[name]] for name in self.variables}
 
 
@@ -229,7 +234,8 @@ class _Record:
             if len(window) != 2 or not all(map(math.isfinite, window)) or not (
                     t[0] <= window[0] < window[1] <= t[-1]):
                 raise ConfigError("window_s", window_s,
-                                  f"a window (start, end) [s] with start < end inside the record's {t[0]:g}-{t[-1]:g} s")
+                                  f"a window (start, end) [s] with start < end inside the record's "
+                                  f"{t[0]:g}-{t[-1]:g} s")
         inside = (t >= window[0]) & (t <= window[1])
         self.window = window
         self.t = t[inside]
@@ -321,10 +327,6 @@ class _Problem:
         return self.simulator.restart(config, float(onsets[start]), states[start], model_t), period
 
 
-def _unit(simulator, path: str) -> str:
-    return simulator.fittable[path]
-
-
 def fit_trajectory(
     record: xr.Dataset,
     *,
@@ -391,7 +393,7 @@ def fit_trajectory(
     config_values = np.array([float(_get(dumped, p)) for p in paths])
     scales = np.where(config_values != 0, np.abs(config_values), 1.0)
 
-    # 2. start value of the first parameter from the frequency scan
+    # the start value of the first parameter from the frequency scan
     scan = _scan(problem, config_values)
     theta0 = config_values.copy()
     if math.isfinite(scan["start"]):
@@ -400,11 +402,11 @@ def fit_trajectory(
     bounds_theta = [_bounds(config_type, p) for p in paths]
     shift_bound = 0.45 * rec.period
 
-    def to_u(theta, shift):
-        return np.concatenate([np.asarray(theta) / scales, [shift / rec.period]]) * SCALE
+    def to_u(theta, shift):  # solver coordinates: parameters / config values, shift / period
+        return np.concatenate([np.asarray(theta) / scales, [shift / rec.period]])
 
     def from_u(u):
-        u = np.asarray(u) / SCALE
+        u = np.asarray(u)
         return u[:-1] * scales, float(u[-1] * rec.period)
 
     lower = to_u([b[0] for b in bounds_theta], -shift_bound)
@@ -426,8 +428,7 @@ def fit_trajectory(
     u = np.clip(to_u(theta0, shift0), lower, upper)
     names_u = (*paths, "time_shift_s")
     units_u = (*(simulator.fittable[p] for p in paths), "s")
-    cycles = rec.period
-    horizons = sorted({min(rec.window[1], rec.t_ref + 4 * cycles),
+    horizons = sorted({min(rec.window[1], rec.t_ref + 4 * rec.period),
                        min(rec.window[1], rec.window[0] + (rec.window[1] - rec.window[0]) / 3), rec.window[1]})
     counts: dict[str, int] = {}  # simulations of the record by stage
 
@@ -442,7 +443,8 @@ def fit_trajectory(
                           xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=100 * u.size).x
     residual = model(None, *u) - y
     dof = max(y.size - u.size, 1)
-    sigma_channel = np.array([math.sqrt(np.sum(residual[channel == i] ** 2) / max(np.sum(channel == i) * dof / y.size, 1))
+    sigma_channel = np.array([math.sqrt(np.sum(residual[channel == i] ** 2)
+                                        / max(np.sum(channel == i) * dof / y.size, 1))
                               for i in range(len(rec.names))])
     sigma_channel = np.where(sigma_channel > 0, sigma_channel, 1.0)
     tick("horizons")
@@ -461,8 +463,8 @@ def fit_trajectory(
                           f"against the record's {rec.period:.5g} +- {rec.period_stderr:.2g} s ({fit.message}); try a "
                           "shorter window_s, start values closer to the record in config, or fewer parameters")
 
-    # back to SI: the solver's coordinates are theta / scale * SCALE and shift / period * SCALE
-    factor = np.concatenate([scales, [rec.period]]) / SCALE
+    # back to SI from the solver's coordinates
+    factor = np.concatenate([scales, [rec.period]])
     cov_full = fit.covariance * np.outer(factor, factor)
     values_full = u * factor
     fit_si = FitResult(names=fit.names, values=values_full, stderr=np.sqrt(np.diag(cov_full)), covariance=cov_full,
@@ -574,7 +576,7 @@ def _jacobian(model, u: np.ndarray, weights: np.ndarray) -> np.ndarray:
     """Central-difference Jacobian of the weighted residuals in solver coordinates (step 1e-6 relative)."""
     cols = []
     for i in range(u.size):
-        h = 1e-6 * max(abs(u[i]), SCALE * 1e-3)
+        h = 1e-6 * max(abs(u[i]), 1e-3)
         up, down = u.copy(), u.copy()
         up[i] += h
         down[i] -= h
@@ -599,7 +601,8 @@ def _check_rank(problem: _Problem, model_y_channel, u, names, where: str, weight
         involved = [names[i] for i in np.flatnonzero(np.abs(change) >= 0.2 * np.abs(change).max())]
         raise ConfigError("parameters", ", ".join(involved),
                           f"parameters the record determines: at {where} a joint change of these leaves the "
-                          f"simulated record unchanged (singular-value ratio {s[-1] / s[0]:.1e}); fix all but one in config")
+                          f"simulated record unchanged (singular-value ratio {s[-1] / s[0]:.1e}); fix all but one "
+                          "in config")
 
 
 def _curvature_check(model, y, sigma, u, fit: FitResult) -> list[tuple[float, float]]:
@@ -626,7 +629,8 @@ def _overlay(rec: _Record, series: dict[str, np.ndarray], simulator) -> xr.Datas
     for name in rec.names:
         unit = simulator.variables[name]
         data[f"{name}_measured"] = ("time", rec.values[name], {"units": unit, "long_name": f"measured {name}"})
-        data[f"{name}_model"] = ("time", series[name], {"units": unit, "long_name": f"simulated {name} at the estimate"})
+        data[f"{name}_model"] = ("time", series[name],
+                                 {"units": unit, "long_name": f"simulated {name} at the estimate"})
         data[f"{name}_residual"] = ("time", rec.values[name] - series[name],
                                     {"units": unit, "long_name": f"measured minus simulated {name}"})
     return xr.Dataset(data, coords={"time": ("time", rec.t, {"units": "s", "long_name": "record time"})})
