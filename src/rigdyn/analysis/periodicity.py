@@ -72,9 +72,9 @@ def classify_period(
     Notes
     -----
     Period n fits when every sample matches the one n steps later, component by component, as in
-    ``numpy.isclose``: |x[k+n, j] - x[k, j]| <= atol + rtol*|x[k, j]| for all k, j. The residual
+    ``numpy.isclose``: ``|x[k+n, j] - x[k, j]| <= atol + rtol*|x[k, j]|`` for all k, j. The residual
     of n is the largest ratio of the left side to the right side. For angle components the
-    difference is wrapped to [-pi, pi) and |x[k, j]| is replaced by pi, since a wrapped angle has
+    difference is wrapped to [-pi, pi) and ``|x[k, j]|`` is replaced by pi, since a wrapped angle has
     no magnitude of its own. Requiring 2*max_period samples means every point of a candidate
     cycle is compared at least once. Chaotic and quasi-periodic responses, and responses with a
     period above max_period, are reported as unclassified.

@@ -159,7 +159,7 @@ def dominant_frequency(
     -----
     The largest bin k and its two neighbours are fitted with a parabola in log amplitude
     (Gaussian interpolation); the vertex gives the offset
-    d = (ln a[k-1] - ln a[k+1]) / (2 (ln a[k-1] - 2 ln a[k] + ln a[k+1])) in bins, |d| <= 1/2.
+    d = (ln a[k-1] - ln a[k+1]) / (2 (ln a[k-1] - 2 ln a[k] + ln a[k+1])) in bins, ``|d| <= 1/2``.
     With a Hann window its bias for a pure tone is at most about 0.016 bin, so a record of N
     cycles gives a relative error below 0.02/N; without a window it is about 0.2 bin (Gasior &
     Gonzalez, "Improving FFT frequency measurement resolution by parabolic and Gaussian spectrum

@@ -141,7 +141,7 @@ def reduction_from_amplitudes(uncontrolled: float, controlled: float) -> float:
 
 
 def settling_time(t, x, target: float, switch_on: float, band: float = 0.02) -> float:
-    """Time from ``switch_on`` [s] until x stays within band * |target| of ``target`` [s].
+    """Time from ``switch_on`` [s] until x stays within ``band * |target|`` of ``target`` [s].
 
     Returns NaN when the last sample is outside the band (not settled within the record) and 0
     when x never leaves the band after ``switch_on``.

@@ -121,11 +121,11 @@ class RotatingOrbit:
     t, theta, omega : arrays
         One period of the orbit from the section [s, rad, rad/s] (theta unwrapped from theta0).
     velocity_at_bottom, velocity_at_top : float
-        |omega| [rad/s] where theta = 0 and theta = pi (mod 2 pi).
+        ``|omega|`` [rad/s] where theta = 0 and theta = pi (mod 2 pi).
     floquet_multipliers : array (2,) complex
         Eigenvalues of the monodromy matrix.
     residual : float
-        |G| at the solution [rad, theta' / w_n].
+        ``|G|`` at the solution [rad, theta' / w_n].
     iterations : int
         Newton iterations taken.
     fourier : tuple of float
@@ -223,7 +223,7 @@ def find_rotating_orbit(pendulum: PendulumParams, forcing: HarmonicForcing, *, d
     steps_per_period : int
         RK4 steps per forcing period of the shooting.
     tol : float
-        Newton's tolerance on |G| [rad, theta' / w_n].
+        Newton's tolerance on ``|G|`` [rad, theta' / w_n].
     max_iterations : int
         Newton iterations before giving up.
 

@@ -11,7 +11,7 @@ Outcomes, from the saved states (SI):
 * initiated: over the last ``window`` seconds theta' keeps one sign and theta advances one revolution
   per forcing period within ``tolerance`` (a period-1 rotation);
 * kept: theta' never changes sign (a rotating pendulum that loses the rotation swings back);
-* mean |u| = (integral of |u|) / duration [1].
+* mean ``|u|`` = (integral of ``|u|``) / duration [1].
 """
 
 from __future__ import annotations
@@ -112,7 +112,7 @@ def kept_rotation(result: EnsembleResult, direction: int | np.ndarray = 1, *, af
 
 
 def mean_abs_u(result: EnsembleResult) -> np.ndarray:
-    """Time average of |u| over each trial [1]."""
+    """Time average of ``|u|`` over each trial [1]."""
     return result.x_final[:, EFFORT] / (result.t_final - result.t[0])
 
 
@@ -145,7 +145,7 @@ def initiation_study(pendulum: PendulumParams, controllers: Sequence[str], frequ
     -------
     xarray.Dataset
         Per trial ``success``, ``direction``, ``mean_abs_u``; per cell the success rate with its 95 %
-        Wilson interval and mean |u| with its t interval; the orbit velocities; with ``examples``
+        Wilson interval and mean ``|u|`` with its t interval; the orbit velocities; with ``examples``
         theta [rad] and u [1] of trial 0 (at ``save_interval``).
     """
     import xarray as xr

@@ -7,7 +7,7 @@ Y = sum_k a_k cos(w_k t + phi_k):
 
     Y = sum a_k Re z_k,   Y' = -sum a_k w_k Im z_k,   Y'' = -sum a_k w_k^2 Re z_k.
 
-Rounding makes |z_k| drift by about one ulp per step (1e-11 after 1e5 steps), so
+Rounding makes ``|z_k|`` drift by about one ulp per step (1e-11 after 1e5 steps), so
 :func:`phasor_renormalise` pulls it back to 1 with one Newton step for 1/sqrt (no libm call, so it
 vectorises); every ~1000 steps is enough for 1e-13. The phase error grows like (total angle) x eps,
 the same as that of evaluating cos(w t + phi) directly in double precision.
@@ -96,7 +96,7 @@ def phasor_advance_block(cos_, sin_, rot_cos, rot_sin):
 
 @numba.njit(cache=True, fastmath=_FAST)
 def phasor_renormalise(cos_, sin_):
-    """Scale each phasor (shape (r,)) back to modulus 1: z *= (3 - |z|^2) / 2 (error O((|z|-1)^2))."""
+    """Scale each phasor (shape (r,)) back to modulus 1: ``z *= (3 - |z|^2) / 2`` (error ``O((|z|-1)^2)``)."""
     for k in range(cos_.shape[0]):
         f = 1.5 - 0.5 * (cos_[k] * cos_[k] + sin_[k] * sin_[k])
         cos_[k] *= f

@@ -11,7 +11,7 @@ One computation, :func:`sea_state`, from the moments m_n = integral of w^n S(w) 
   a sampled spectrum.
 
 Definitions (DNV-RP-C205, 2010, Sec. 3.5; Holthuijsen, Waves in Oceanic and Coastal Waters, 2007,
-Sec. 6.4): Hm0 = 4 sqrt(m0); Te = 2 pi m_-1 / m0 (energy period); Tm01 = 2 pi m0 / m1;
+Sec. 6.4): Hm0 = 4 sqrt(m0); Te = 2 pi ``m_-1`` / m0 (energy period); Tm01 = 2 pi m0 / m1;
 Tz = 2 pi sqrt(m0 / m2) (mean zero up-crossing period); Tp = 2 pi / w_p; spectral width
 epsilon = sqrt(1 - m2^2 / (m0 m4)) (Cartwright & Longuet-Higgins, Proc. R. Soc. A 237, 1956) and
 bandwidth nu = sqrt(m0 m2 / m1^2 - 1) (Longuet-Higgins, J. Geophys. Res. 80(18), 1975). Inside,
@@ -58,7 +58,7 @@ class SeaState:
         Tp = 2 pi / w_p [s]; of a sampled spectrum, w_p from a parabola through the largest sample
         and its two neighbours.
     energy_period : float
-        Te = 2 pi m_-1 / m0 [s].
+        Te = 2 pi ``m_-1`` / m0 [s].
     mean_period : float
         Tm01 = 2 pi m0 / m1 [s].
     zero_crossing_period : float
@@ -88,7 +88,7 @@ class SeaState:
 
     @classmethod
     def from_moments(cls, moments: Mapping[int, float], peak_frequency: float) -> SeaState:
-        """The statistics from m_-1, m0, m1, m2, m4 [m^2 (rad/s)^n] and w_p [rad/s].
+        """The statistics from ``m_-1``, m0, m1, m2, m4 [m^2 (rad/s)^n] and w_p [rad/s].
 
         Parameters
         ----------
@@ -143,7 +143,7 @@ def sea_state(
     otherwise) and peak. A sampled spectrum is integrated with the trapezoidal rule between its
     first and last sample, which is what its statistics then describe: the energy above the last
     sample is not extrapolated (a w^-5 tail beyond w_max holds a share of about
-    1.25 (w_p / w_max)^4 of m0 and 1.3 (w_p / w_max)^2 of m2). In m_-1 the integrand at w = 0 is
+    1.25 (w_p / w_max)^4 of m0 and 1.3 (w_p / w_max)^2 of m2). In ``m_-1`` the integrand at w = 0 is
     taken as 0 (a sea spectrum vanishes there faster than w). The trapezoidal rule is linear in the
     samples, so the same samples in Hz or in rad/s give the same statistics to rounding.
     """
@@ -281,7 +281,7 @@ class SeaStatePeriods:
     peak : float
         Tp = 2 pi / w_peak.
     energy : float
-        Te = 2 pi m_-1 / m0 (the period used in wave-energy resource assessment).
+        Te = 2 pi ``m_-1`` / m0 (the period used in wave-energy resource assessment).
     mean : float
         Tm01 = 2 pi m0 / m1.
     zero_crossing : float
