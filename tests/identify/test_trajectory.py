@@ -20,8 +20,8 @@ from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import SlidingModeParams
 from rigdyn.errors import ConfigError
 from rigdyn.identify.trajectory import fit_trajectory, stick_slip_crossings
-from rigdyn.scenarios.drill_common import simulate_loop
-from rigdyn.scenarios.drill_open_loop import FREQUENCY_TOLERANCE_HZ, TwoDofConfig
+from rigdyn.scenarios.drill_common import simulate_loop, simulate_one_dof
+from rigdyn.scenarios.drill_open_loop import FREQUENCY_TOLERANCE_HZ, OneDofConfig, TwoDofConfig
 
 TRUE_J = 1.13  # [kg m^2], the record's truth (its header says so)
 J = "plant.bha_inertia_kgm2"
@@ -157,6 +157,19 @@ def test_inertia_and_stiffness_together(record):
     assert fit.ok and abs(fit.fit.correlation[0, 1]) > 0.9  # the two trade against each other
 
 
+def test_forced_one_dof_model_on_a_shifted_clock():
+    """fig4.3's 1-DOF model (top speed prescribed, J = 1.62 kg m^2, its stick-slip locked to the top-speed
+    perturbation) from a record whose clock starts at 7.3 s: J within 1 % and 3 standard errors from a
+    start of 1.5 kg m^2, although the locked period does not move with J (the cycle's shape does)."""
+    run = simulate_one_dof(OneDofConfig().params(), 160.0)[["bit_speed", "top_speed"]].sel(time=slice(100 - 1e-9, None))
+    run = run.assign_coords(time=("time", run["time"].values - 100.0 + 7.3, {"units": "s"}))
+    fit = fit_trajectory(with_noise(run, 3, 0.05, 0.01), scenario="fig4.3", parameters=("bha_inertia_kgm2",),
+                         config={"bha_inertia_kgm2": 1.5})
+    value, error = fit.params["bha_inertia_kgm2"], float(fit.stderr[0])
+    assert abs(value - 1.62) <= min(0.01 * 1.62, 3 * error) and fit.ok
+    assert fit.config == {"scenario": "fig4.3", "bha_inertia_kgm2": value}
+
+
 def _one_line(error: ConfigError) -> str:
     text = str(error)
     assert "\n" not in text
@@ -164,7 +177,7 @@ def _one_line(error: ConfigError) -> str:
 
 
 @pytest.mark.parametrize("kwargs, field", [
-    (dict(scenario="fig4.3"), "scenario"),
+    (dict(scenario="fig4.11"), "scenario"),
     (dict(scenario="no-such"), "scenario"),
     (dict(parameters=("plant.friction_row_kn",)), "parameters"),
     (dict(parameters=("plant.bha_inertia",)), "parameters"),

@@ -47,9 +47,13 @@ The event-accurate runs are smooth in the parameters at that scale: central diff
 from 1e-9 to 1e-6 give the same standard errors to 1e-4, while forward steps of 1e-4 miss the
 curvature along the J-k valley and halve them.
 
-Supported scenarios: ``fig4.8`` (2-DOF open-loop drill-string, constant motor torque). A scenario is
+Supported scenarios: ``fig4.8`` (2-DOF open-loop drill-string, constant motor torque) and ``fig4.3``
+(1-DOF drill-string with the prescribed, perturbed top speed; its stick-slip locks to the perturbation,
+so the period does not pin J down there and the fit rests on the cycle's shape). A scenario is
 supported when a simulator from its config to the record's variables is registered in
-``SIMULATORS``; see :class:`TwoDofOpenLoop` for what one provides.
+``SIMULATORS``; see :class:`TwoDofOpenLoop` for what one provides. The method needs a record whose
+cycles repeat (a settled, periodic stick-slip): a drifting or quasi-periodic record ends in the
+non-convergence error.
 """
 
 from __future__ import annotations
@@ -70,7 +74,7 @@ from rigdyn.identify.calibration import calibrate
 from rigdyn.identify.fit import FitResult, fit_least_squares
 from rigdyn.identify.result import Identification, estimate_warnings
 
-__all__ = ["SIMULATORS", "TwoDofOpenLoop", "fit_trajectory", "stick_slip_crossings"]
+__all__ = ["SIMULATORS", "OneDofForced", "TwoDofOpenLoop", "fit_trajectory", "stick_slip_crossings"]
 
 RANK_LIMIT = 1e-6  # smallest / largest singular value of the column-normalised Jacobian below which a fit is refused
 PERIOD_SIGMAS = 5.0  # estimate's period off the record's by more standard errors than this: not converged
@@ -145,7 +149,52 @@ class TwoDofOpenLoop:
         return {name: sol.x[:, self._columns[name]] for name in self.variables}
 
 
-SIMULATORS: dict[str, Any] = {"fig4.8": TwoDofOpenLoop()}
+class OneDofForced(TwoDofOpenLoop):
+    """Simulator of the 1-DOF drill-string with the prescribed, perturbed top speed of the fig4.3 config.
+
+    The model is forced (w_top = w_t + A_p sin(w_p t + theta_p), Eq. 4.3), so its stick-slip locks to
+    the perturbation over a range of J; the period then does not move with J and the fit rests on the
+    shape of the cycle. The top speed is the prescribed one, evaluated on the model clock.
+    """
+
+    scenario = "fig4.3"
+    fittable = {
+        "bha_inertia_kgm2": "kg m^2",
+        "string_stiffness_nm_per_rad": "N m/rad",
+        "string_damping_nms_per_rad": "N m s/rad",
+        "top_amplitude_rad_s": "rad/s",
+    }
+    _columns = {"twist": 0, "bit_speed": 1}
+
+    def cycle(self, config, span: float, save_at: np.ndarray):
+        from rigdyn.drillstring.models import STICK, one_dof
+        from rigdyn.integrate.solve import solve
+
+        system = one_dof(config.params())
+        sol = solve(system, [0.0, 0.0], (0.0, span), save_at=save_at, rtol=config.rtol, atol=config.rtol * 1e-2)
+        if not sol.ok:
+            raise ConfigError("config", _describe(config, self),
+                              f"parameters the model runs with ({sol.status.message})")
+        names = [g.name for g in system.guards]
+        stick = np.array([names[g] == "stop" and m == STICK for g, m in zip(sol.event_guard, sol.event_mode_after)],
+                         dtype=bool)
+        return sol.x[:, self._columns[self.anchor]], sol.event_t[stick], sol.event_x_after[stick]
+
+    def restart(self, config, t0: float, x0: np.ndarray, save_at: np.ndarray) -> dict[str, np.ndarray]:
+        from rigdyn.drillstring.models import one_dof
+        from rigdyn.integrate.solve import solve
+
+        params = config.params()
+        sol = solve(one_dof(params), x0, (t0, float(save_at[-1])), save_at=save_at, rtol=config.rtol,
+                    atol=config.rtol * 1e-2, mode0="stick")
+        if not sol.ok or sol.t.size != save_at.size:
+            raise ConfigError("config", _describe(config, self),
+                              f"parameters the model runs with ({sol.status.message})")
+        top = params.top_speed + params.top_amplitude * np.sin(params.top_frequency * save_at + params.top_phase)
+        return {"bit_speed": sol.x[:, 1], "top_speed": top}
+
+
+SIMULATORS: dict[str, Any] = {"fig4.8": TwoDofOpenLoop(), "fig4.3": OneDofForced()}
 """Scenario id -> simulator from its config to the record's variables."""
 
 
