@@ -153,3 +153,19 @@ def test_table5_3_at_an_experiments_imbalance_compares_with_the_experimental_col
     # the default setup has none of these quantities
     assert not any(k.startswith("experiment_") for k in scenario.metrics(ds.assign_attrs(
         config=Table53Config().model_dump_json())))
+
+
+def test_the_controllers_hold_reaches_the_compiled_loop():
+    from rigdyn.pendulum import presets
+    from rigdyn.pendulum.control import controlled_pendulum
+    from rigdyn.pendulum.model import HarmonicForcing
+    from rigdyn.pendulum.trials import run_trials
+    from rigdyn.scenarios._pendulum_trials import InitiationConfig
+
+    assert controlled_pendulum(presets.rig(0.03), HarmonicForcing(), hold=0.002).sample_period == 0.002
+    assert controlled_pendulum(presets.rig(0.03), HarmonicForcing()).sample_period == 0.001
+    with pytest.raises(ConfigError, match="hold"):
+        run_trials(presets.rig(0.03), [HarmonicForcing()], [presets.controller("none")], np.zeros((1, 2)), 0.1,
+                   seed=0, hold=0.0015)
+    with pytest.raises(ConfigError, match="hold_s"):
+        InitiationConfig.from_dict({"hold_s": 0.0015})

@@ -17,7 +17,7 @@ import numpy as np
 import pydantic
 import xarray as xr
 
-from rigdyn.config import Config, FieldError
+from rigdyn.config import Config
 from rigdyn.core.closed_loop import Actuator
 from rigdyn.core.system import Params
 from rigdyn.drillstring import measures

@@ -22,7 +22,7 @@ from rigdyn.plots import rotor as rplot
 from rigdyn.rotor import jeffcott_rotor, linear_amplitudes, linear_response, linear_steady_state
 from rigdyn.scenarios.base import Quantity, provenance
 from rigdyn.scenarios.registry import register
-from rigdyn.scenarios.rotor_common import RotorScenarioConfig, grazing_speed
+from rigdyn.scenarios.rotor_common import FIELDS, RotorScenarioConfig, grazing_speed
 from rigdyn.scenarios.rotor_fig5_14 import SweepSettings, _var, grid, rig_note, run_sweeps, sweeps_dataset
 
 RELATIVE_ERROR_CLAIM = 1e-6  # the acceptance level of the issue: closed form within 1e-6 relative
@@ -55,16 +55,27 @@ class LinearCheckConfig(RotorScenarioConfig):
     def _sweep_above_zero(self):
         w_g = grazing_speed(self.rig().params())
         if w_g is None:  # the check sweeps through grazing: the rig's orbit must reach the ring
-            raise FieldError(("rotor", "clearance_m"), self.rotor.clearance_m,
-                             "a clearance that the no-contact orbit reaches at some speed (none does up to 4 "
-                             "natural frequencies: a larger imbalance or a smaller clearance)")
+            self._rig_fault("a rig whose no-contact orbit reaches the clearance at some speed (rotor.linear sweeps "
+                            "through grazing; here none does up to 4 natural frequencies)")
         # the sweep runs from the grazing speed + from, rounded down to a multiple of sweep_step
         lowest = self.sweep_step - w_g
+        if not self.grazing_window[0] >= lowest and not {"grazing_window", "sweep_step"} & self.model_fields_set:
+            self._rig_fault(f"a rig whose grazing speed w_g = {w_g:.6g} rad/s is >= sweep_step - grazing_window[0] "
+                            f"= {self.sweep_step - self.grazing_window[0]:.6g} [rad/s] (speeds > 0)")
         self.require(self.grazing_window[0] >= lowest, {
             "grazing_window": f"a window whose start is >= sweep_step - w_g = {lowest:.6g} [rad/s] (speeds > 0)",
             "sweep_step": f"a step <= w_g + grazing_window[0] = {w_g + self.grazing_window[0]:.6g} "
                           "[rad/s]"})
         return self
+
+    def _rig_fault(self, allowed: str) -> None:
+        """Fail a rule on the rig, naming the rig value the user set (or the experiment, or the clearance)."""
+        given = [name for name in FIELDS if name in self.rotor.model_fields_set]
+        if given:
+            raise FieldError(("rotor", given[0]), getattr(self.rotor, given[0]), allowed)
+        if "experiment" in self.model_fields_set:
+            raise FieldError("experiment", self.experiment, allowed)
+        raise FieldError(("rotor", "clearance_m"), self.rotor.clearance_m, allowed)
 
     def model_parameters(self) -> dict[str, Params]:
         """The parameter sets the run uses: the rig at the first checked speed."""
