@@ -97,8 +97,9 @@ class RotorConfig(Config):
     def _offset_inside(self):
         # thesis 5.4: the rotor's static centre lies inside the clearance (else it rests on the ring)
         r, gamma = math.hypot(self.offset_x_m, self.offset_y_m), self.clearance_m
-        other_y = math.sqrt(max(gamma * gamma - self.offset_x_m ** 2, 0.0))
-        other_x = math.sqrt(max(gamma * gamma - self.offset_y_m ** 2, 0.0))
+        # products, not powers: a huge offset gives inf here, where ** would raise OverflowError
+        other_y = math.sqrt(max(gamma * gamma - self.offset_x_m * self.offset_x_m, 0.0))
+        other_x = math.sqrt(max(gamma * gamma - self.offset_y_m * self.offset_y_m, 0.0))
         self.require(r < gamma, {
             "offset_x_m": f"an offset with |offset_x_m| < {other_x:.6g} [m] (offset length < clearance_m = {gamma} m)",
             "offset_y_m": f"an offset with |offset_y_m| < {other_y:.6g} [m] (offset length < clearance_m = {gamma} m)",
@@ -195,9 +196,14 @@ def grazing_speed(params: RotorParams) -> float | None:
         pass
     natural = math.sqrt(params.k_r / params.M)
     speeds = np.linspace(0.01 * natural, 4.0 * natural, 400)
-    for lo, hi in zip(speeds, speeds[1:]):
-        if max_radius(params.replace(omega=float(hi))) > params.gamma:
-            if max_radius(params.replace(omega=float(lo))) > params.gamma:
-                return None  # touching at the lowest speed: the orbit starts on the ring
-            return grazing_frequency(params, (float(lo), float(hi)))
+    if not (np.all(np.isfinite(speeds)) and speeds[0] > 0):
+        return None  # an extreme rig (a natural frequency of 0 or inf): no speed to search
+    try:
+        for lo, hi in zip(speeds, speeds[1:]):
+            if max_radius(params.replace(omega=float(hi))) > params.gamma:
+                if max_radius(params.replace(omega=float(lo))) > params.gamma:
+                    return None  # touching at the lowest speed: the orbit starts on the ring
+                return grazing_frequency(params, (float(lo), float(hi)))
+    except (ConfigError, ValueError, ArithmeticError):
+        return None  # non-finite orbits of an extreme rig
     return None
