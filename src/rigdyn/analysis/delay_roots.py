@@ -116,8 +116,10 @@ def characteristic_roots(equation: LinearDelayEquation, *, nodes: int = DEFAULT_
         raise ConfigError("nodes", nodes, "an integer >= 2")
     guesses = np.linalg.eigvals(_generator(equation, nodes))
     guesses = guesses[np.isfinite(guesses)]
-    # the discretisation resolves the roots of small modulus best: refine those first
-    guesses = guesses[np.argsort(np.abs(guesses))]
+    if min_real is not None:
+        guesses = guesses[guesses.real > min_real - 1.0]
+    # rightmost first, so that with ``count`` the refinement stops as soon as it has them
+    guesses = guesses[np.lexsort((-guesses.imag, -guesses.real))]
     roots: list[complex] = []
     scale = 1.0 + float(np.max(np.abs(equation.a0))) + sum(float(np.max(np.abs(m))) for _, m in equation.delayed)
     for guess in guesses:
@@ -129,6 +131,8 @@ def characteristic_roots(equation: LinearDelayEquation, *, nodes: int = DEFAULT_
         if abs(root - guess) > 1e-3 * (scale + abs(guess)):
             continue  # Newton walked to another root: that one comes from its own guess
         roots.append(root)
+        if count is not None and len(roots) >= count:
+            break
     out = np.array(sorted(roots, key=lambda r: (-r.real, -r.imag)), dtype=complex)
     if min_real is not None:
         out = out[out.real > min_real]
@@ -138,7 +142,7 @@ def characteristic_roots(equation: LinearDelayEquation, *, nodes: int = DEFAULT_
 def rightmost_root(equation: LinearDelayEquation, *, nodes: int = DEFAULT_NODES) -> complex:
     """The characteristic root with the largest real part [1/s] (of a conjugate pair, the one with
     positive imaginary part)."""
-    roots = characteristic_roots(equation, nodes=nodes)
+    roots = characteristic_roots(equation, nodes=nodes, count=1)
     if roots.size == 0:
         raise ConfigError("nodes", nodes, "more Chebyshev intervals: no root was confirmed")
     top = roots[0]

@@ -31,6 +31,8 @@ SCENARIOS: tuple[tuple[str, str, str], ...] = (
      'Table 4.3: vibration reduction 1 - A_c/A_un of the six sliding-mode settings (model vs experiment)'),
     ('drill_control_comparison', 'drill_control_comparison',
      'Beyond the thesis: sliding mode against PI speed and soft-torque loops, with and without the delay'),
+    ('map.drill_delay', 'drill_delay_chart',
+     'Stability chart of the delayed PI speed loop: simulated growth against the characteristic roots'),
     ('rotor.linear', 'rotor_linear',
      'Rotor model without contact against the closed-form unbalance response; grazing frequency'),
     ('table5.3', 'rotor_fig5_14',
