@@ -25,8 +25,8 @@ Each at two noise levels (``..._low.csv``, ``..._high.csv``):
   angle noise 0.05 / 0.3 deg;
 * ``synthetic_delay_*``: a command T_c [%] (a slow square wave and a sine, 0-12 % as Fig. 4.16) and the
   response T_hat [%] of tau y' + y = K u(t - L) + b (L = 0.4 s, tau = 0.1 s, K = 0.8008, b = 0.4077 %:
-  the two maps of Eq. 4.11), integrated by scipy's DOP853, 30 s at 100 Hz, response noise
-  0.05 / 0.2 %.
+  the two maps of Eq. 4.11), the model's exact response to the command taken linear over 1 ms steps,
+  30 s at 100 Hz, response noise 0.05 / 0.2 %.
 
     python examples/records/make_records.py [--out DIR]
 
@@ -107,14 +107,24 @@ def command_percent(t):
     return 6.0 + 3.0 * np.tanh(np.sin(2 * math.pi * 0.11 * t + 0.3) / 0.02) + 2.0 * np.sin(2 * math.pi * 0.37 * t)
 
 
-def delay(seed: int, noise_percent: float, duration: float = 30.0, step: float = 0.01):
-    """Command T_c and response T_hat [%] of the first-order-plus-dead-time actuator."""
+def delay(seed: int, noise_percent: float, duration: float = 30.0, step: float = 0.01, substeps: int = 10):
+    """Command T_c and response T_hat [%] of the first-order-plus-dead-time actuator.
+
+    The response is the exact solution for the command taken linear over steps of ``step / substeps``
+    (:func:`rigdyn.identify.dead_time.fopdt_response`, checked against scipy's DOP853 in
+    ``tests/identify/test_dead_time.py``), sampled every ``step``.
+    """
+    from rigdyn.identify.dead_time import fopdt_response
+
     L, tau, K, b = (DELAY_TRUTH[n] for n in ("dead_time_s", "time_constant_s", "gain", "offset_percent"))
-    t = np.arange(round(duration / step) + 1) * step
-    y0 = K * float(command_percent(np.array([-L]))[0]) + b
-    sol = solve_ivp(lambda s, y: [(K * float(command_percent(np.array([s - L]))[0]) + b - y[0]) / tau],
-                    (0.0, t[-1]), [y0], t_eval=t, method="DOP853", rtol=1e-10, atol=1e-12, max_step=0.005)
-    response = sol.y[0] + np.random.default_rng(seed).normal(0.0, noise_percent, t.size)
+    h = step / substeps
+    lead = round(2.0 / step) * substeps  # start 2 s (20 time constants) early: the start value is forgotten
+    fine = (np.arange(round(duration / step) * substeps + lead + 1) - lead) * h
+    tc = (np.arange(fine.size + round(L / h) + substeps) - lead - round(L / h) - substeps) * h
+    y0 = K * float(command_percent(tc[:1])[0]) + b
+    response = fopdt_response(fine, tc, command_percent(tc), L, tau, K, b, y0)[lead::substeps]
+    t = fine[lead::substeps]
+    response = response + np.random.default_rng(seed).normal(0.0, noise_percent, t.size)
     return {"time [s]": t, "command [%]": command_percent(t), "response [%]": response}, dict(DELAY_TRUTH)
 
 
@@ -189,7 +199,8 @@ def main(out: Path = OUT) -> None:
         noise = DELAY_NOISE_PERCENT[level]
         columns, truth = delay(seed, noise)
         write_csv(out / f"synthetic_delay_{level}.csv", columns,
-                  ["SYNTHETIC: actuator tau y' + y = K u(t - L) + b, command T_c and response T_hat (scipy DOP853)",
+                  ["SYNTHETIC: actuator tau y' + y = K u(t - L) + b, command T_c and response T_hat (exact for the command "
+                   "linear over 1 ms)",
                    _truth_line(truth), f"noise: Gaussian, sd {noise} % on response; seed = {seed}", MADE_BY],
                   {"time [s]": 2, "command [%]": 5, "response [%]": 5})
 

@@ -327,7 +327,7 @@ def identify_motor(record, *, window_s=None, linear_part: float = LINEAR_PART_S,
                           f"a run-up longer than the linear part t_l = {linear_part:g} s of Eq. 4.14")
     full = fit_run_up(t, w, T, sigma=speed_sigma)
     check_fit(full.fit, what="the first-order run-up fit of J_t, c_t",
-              remedy="fit a window that starts when the torque is applied and ends after the speed settles")
+              remedy="a window that starts when the torque is applied and ends after the speed settles (--window)")
     two = identify_run_up_two_point(t, w, T, linear_part=linear_part, final_part=final_part)
     names = ("motor_inertia_kgm2", "motor_damping_nms_per_rad", "initial_speed_rad_s",
              "two_point_motor_inertia_kgm2", "two_point_motor_damping_nms_per_rad")

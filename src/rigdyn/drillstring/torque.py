@@ -527,7 +527,7 @@ def identify_torque_law(records, *, law_speed_unit: SpeedUnit, tob_sigma: float 
                                "Jacobian is rank-deficient at the estimate); fit the level with --constant-friction "
                                "if its torque does not vary with speed, or leave it out with --levels")
             check_fit(fit.fit, what=f"level {label}: the torque-law fit",
-                      remedy="check the level's rows (speeds >= 0, torque in N m) or fit it with --constant-friction")
+                      remedy="fitting the level with --constant-friction, or leaving it out (--levels)")
             law = fit.law
             level_names = tuple(f"{n}[{label}]" for n in _FULL)
             full_values = np.array([law.lambda_s, law.lambda_k, law.lambda_d, law.lambda_str])

@@ -63,11 +63,9 @@ def fopdt_response(t: np.ndarray, t_command: np.ndarray, command: np.ndarray, de
     return y
 
 
-def _linear_part(t, tc, u, dead_time, time_constant, y) -> tuple[np.ndarray, float]:
-    """(K, b, y_0) by linear least squares for fixed (L, tau), and the residual sum of squares."""
-    basis = np.stack([fopdt_response(t, tc, u, dead_time, time_constant, 1.0, 0.0, 0.0),
-                      fopdt_response(t, tc, np.zeros_like(u), dead_time, time_constant, 0.0, 1.0, 0.0),
-                      fopdt_response(t, tc, np.zeros_like(u), dead_time, time_constant, 0.0, 0.0, 1.0)], axis=1)
+def _linear_part(y, u_basis, fixed) -> tuple[np.ndarray, float]:
+    """(K, b, y_0) by linear least squares given the unit responses, and the residual sum of squares."""
+    basis = np.column_stack([u_basis, fixed])
     coef, _, rank, _ = np.linalg.lstsq(basis, y, rcond=None)
     rss = float(np.sum((basis @ coef - y) ** 2))
     return coef, rss if rank == 3 else math.inf
@@ -120,17 +118,23 @@ def fit_dead_time(t: ArrayLike, response: ArrayLike, t_command: ArrayLike, comma
                                                      f"{tc[0]:g} s + the bound, in a response ending at {t[-1]:g} s")
     t, y = t[known], y[known]
     best = (math.inf, 0.0, h, None)
-    for tau in np.geomspace(h, max(duration / 4, 2 * h), 16):
-        for lag in np.linspace(0.0, l_max, 61):
-            coef, rss = _linear_part(t, tc, u, lag, tau, y)
+    zero = np.zeros_like(u)
+    for tau in np.geomspace(h, max(duration / 4, 2 * h), 12):
+        # the responses to the offset and to the initial value do not depend on L
+        fixed = np.column_stack([fopdt_response(t, tc, zero, 0.0, tau, 0.0, 1.0, 0.0),
+                                 fopdt_response(t, tc, zero, 0.0, tau, 0.0, 0.0, 1.0)])
+        for lag in np.linspace(0.0, l_max, 41):
+            coef, rss = _linear_part(y, fopdt_response(t, tc, u, lag, tau, 1.0, 0.0, 0.0), fixed)
             if rss < best[0]:
                 best = (rss, lag, tau, coef)
     _, lag, tau, coef = best
     if coef is None:
         raise ConfigError("command", "a constant command", "a command that moves (steps or a varying signal)")
-    # refine the grid's best node with a finer grid in L before the nonlinear fit
-    for lag_fine in np.linspace(max(lag - l_max / 60, 0.0), min(lag + l_max / 60, l_max), 21):
-        c, rss = _linear_part(t, tc, u, lag_fine, tau, y)
+    # refine the grid's best node in L before the nonlinear fit
+    fixed = np.column_stack([fopdt_response(t, tc, zero, 0.0, tau, 0.0, 1.0, 0.0),
+                             fopdt_response(t, tc, zero, 0.0, tau, 0.0, 0.0, 1.0)])
+    for lag_fine in np.linspace(max(lag - l_max / 40, 0.0), min(lag + l_max / 40, l_max), 21):
+        c, rss = _linear_part(y, fopdt_response(t, tc, u, lag_fine, tau, 1.0, 0.0, 0.0), fixed)
         if rss < best[0]:
             best = (rss, lag_fine, tau, c)
     _, lag, tau, coef = best
@@ -196,8 +200,8 @@ def identify_delay(records: xr.Dataset | Sequence[xr.Dataset], *, window_s=None,
     if response_sigma is not None and not (math.isfinite(response_sigma) and response_sigma > 0):
         raise ConfigError("--response-sigma", response_sigma, "a standard deviation > 0")
     fit = fit_dead_time(t, y, tc, u, sigma=response_sigma, max_dead_time=max_dead_time)
-    check_fit(fit, what="the dead-time fit", remedy="fit a window in which the command moves, or bound the dead "
-                                                    "time (--max-dead-time)")
+    check_fit(fit, what="the dead-time fit", remedy="a window in which the command moves (--window), or a tighter "
+                                                    "bound on the dead time (--max-dead-time)")
     u_unit, y_unit = source_c[command].attrs["units"], source_r[response].attrs["units"]
     gain_unit = "1" if u_unit == y_unit else f"{y_unit}/{u_unit}"
     units = ("s", "s", gain_unit, y_unit, y_unit)

@@ -205,11 +205,11 @@ def check_fit(fit: FitResult, *, what: str, remedy: str = "") -> FitResult:
     what : str
         What was fitted, for the message (``"the run-up fit of J_t, c_t"``).
     remedy : str
-        What to try if the solver did not converge (a window, a longer record, other start values).
+        What to try if the solver did not converge, as it follows "try" (a window, a longer record).
     """
     if not fit.success:
-        raise FitError(f"{what} did not converge ({fit.message.rstrip('.')}, {fit.nfev} evaluations); "
-                       f"{remedy or 'try a shorter window or a record with less noise'}")
+        raise FitError(f"{what} did not converge ({fit.message.rstrip('.')}, {fit.nfev} evaluations); try "
+                       f"{remedy or 'a shorter window or a record with less noise'}")
     if fit.undetermined:
         raise FitError(f"{what}: the data do not determine {', '.join(fit.undetermined)} (the Jacobian is "
                        "rank-deficient at the estimate); record a signal that moves them, or fix them")

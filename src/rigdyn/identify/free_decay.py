@@ -230,7 +230,7 @@ def identify_free_decay_record(record, *, inertia: float | None = None, mass: fl
     except np.linalg.LinAlgError:
         raise ConfigError(f"{name}: column {signal}", "no oscillation", "a decaying oscillation") from None
     fit = check_fit(result.fit, what="the free-decay fit",
-                    remedy="fit a window from the release to where the decay sinks into the noise (--window)")
+                    remedy="a window from the release to where the decay sinks into the noise (--window)")
     sigma, omega_d = fit["sigma"], abs(fit["omega_d"])
     omega_n = math.hypot(omega_d, sigma)
     zeta = sigma / omega_n
