@@ -33,6 +33,8 @@ SCENARIOS: tuple[tuple[str, str, str], ...] = (
      'Beyond the thesis: sliding mode against PI speed and soft-torque loops, with and without the delay'),
     ('map.drill_delay', 'drill_delay_chart',
      'Stability chart of the delayed PI speed loop: simulated growth against the characteristic roots'),
+    ('map.drill_stick_slip', 'drill_stick_slip_map',
+     'Stick-slip map of the 2-DOF drill-string over motor torque and weight on bit, from rest and from steady drilling'),
     ('rotor.linear', 'rotor_linear',
      'Rotor model without contact against the closed-form unbalance response; grazing frequency'),
     ('table5.3', 'rotor_fig5_14',
