@@ -75,6 +75,9 @@ for _name in ("open_loop",):
 for _name in ("sliding_mode", "pi_speed", "soft_torque"):
     EXEMPT_IN["drill_control_comparison", _name, "off_1"] = ("the controllers stay on from switch_on_s to the end "
                                                              "of the run (the comparison's design)")
+for _field in ("on_1", "off_1"):
+    EXEMPT_IN["map.drill_delay", "controller", _field] = ("the PI loop acts from t = 0 to the end of every run "
+                                                          "(the chart's runs start on steady drilling)")
 for _case in "abcdef":
     EXEMPT_IN["table4.3", f"case_{_case}", "off_1"] = "each case stays on from switch_on_s to the end of the run"
     for _field in ("target_speed", "surface_gain", "ct_hat", "jt_hat", "m_ct", "m_jt"):
@@ -132,8 +135,16 @@ def _is_config(annotation: Any) -> bool:
 
 
 def _filled(model: type[Config], check=None) -> dict[str, Any]:
-    """A table for a config class that is off by default: its required fields given plain values (the next
-    candidate of a field the config refuses, until it validates)."""
+    """A table for a config class that is off by default: the class's ``example()`` if it has one and the
+    config takes it, else its required fields given plain values (the next candidate of a field the config
+    refuses, until it validates)."""
+    if hasattr(model, "example"):
+        table = model.example().model_dump()
+        try:
+            (check or model.from_dict)(table)
+            return table
+        except ConfigError:
+            pass
     options: dict[str, list[Any]] = {}
     for name, info in model.model_fields.items():
         if not info.is_required():

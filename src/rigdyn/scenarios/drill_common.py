@@ -215,6 +215,13 @@ class LawConfig(Config):
     lambda_str_m_per_speed_unit: pydantic.NonNegativeFloat
     speed_unit: Literal["rad/s", "rpm"] = "rad/s"
 
+    @classmethod
+    def example(cls) -> "LawConfig":
+        """A valid law table: the friction of the Table 3.3 row 1.88 kN read in rad/s (what the 2-DOF rig uses)."""
+        law = table_3_3_law(1.88, "rad/s")
+        return cls(lambda_s_m=law.lambda_s, lambda_k_m=law.lambda_k, lambda_d_per_speed_unit=law.lambda_d,
+                   lambda_str_m_per_speed_unit=law.lambda_str, speed_unit=law.speed_unit)
+
     def torque_law(self, wob_n: float) -> TorqueLaw:
         """The law at weight on bit ``wob_n`` [N]."""
         return TorqueLaw(float(wob_n), self.lambda_s_m, self.lambda_k_m, self.lambda_d_per_speed_unit,
