@@ -53,8 +53,10 @@ def test_the_quick_chart_holds_its_claims() -> None:
 
 
 def test_bad_settings_name_the_field() -> None:
-    with pytest.raises(ConfigError, match="ceiling_nm"):
-        DelayChartConfig.from_dict({"ceiling_nm": 30.0})
+    with pytest.raises(ConfigError, match="floor_nm"):
+        DelayChartConfig.from_dict({"floor_nm": 60.0})
+    with pytest.raises(ConfigError, match="ceiling_factor"):
+        DelayChartConfig.from_dict({"ceiling_factor": 0.5})
     with pytest.raises(ConfigError, match="delays_s"):
         DelayChartConfig.from_dict({"delays_s": [0.5, 0.1, 0.1]})
     with pytest.raises(ConfigError, match="speed"):

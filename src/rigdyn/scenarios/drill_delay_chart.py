@@ -60,8 +60,9 @@ class DelayChartConfig(Config):
     delays_s: tuple[float, float, float] = (0.0, 0.8, 0.025)  # first, last, step of the actuator delay
     perturbation_rad_s: Positive = 0.02  # initial bit speed above steady drilling
     floor_nm: float = ACTUATOR_FLOOR  # smallest motor torque, section 4.6
-    # largest motor torque: not in the thesis; it keeps the unstable runs bounded (stick-slip, not a runaway)
-    ceiling_nm: Positive = 100.0
+    # largest motor torque as a multiple of the steady-drilling torque: not in the thesis; it keeps the
+    # unstable runs bounded (stick-slip, not a runaway) and lies far from the small deviations of the chart
+    ceiling_factor: float = pydantic.Field(2.5, gt=1.0)
     duration_s: Positive = 130.0  # length of each run
     window_s: TimeWindow = (30.0, 130.0)  # growth between its halves, range and frequency over the second
     save_step_s: Positive = 0.01  # sampling of each run
@@ -84,9 +85,9 @@ class DelayChartConfig(Config):
             "window_s": f"a window ending by duration_s = {self.duration_s} [s]",
             "duration_s": f"a duration >= the window's end {self.window_s[1]} [s]"})
         _, torque = steady_drilling(self.plant.params(), self.target_speed_rad_s)
-        self.require(self.floor_nm < torque < self.ceiling_nm, {
-            "ceiling_nm": f"a torque above the steady-drilling torque {torque:.6g} [N m]",
-            "floor_nm": f"a torque below the steady-drilling torque {torque:.6g} [N m]"})
+        self.require(self.floor_nm < torque, {
+            "floor_nm": f"a torque below the steady-drilling torque {torque:.6g} [N m]",
+            "target_speed_rad_s": f"a speed whose steady-drilling torque exceeds floor_nm = {self.floor_nm} [N m]"})
         return self
 
     def delays(self) -> np.ndarray:
@@ -99,7 +100,8 @@ class DelayChartConfig(Config):
         _, torque = steady_drilling(self.plant.params(), self.target_speed_rad_s)
         return PISpeedParams(**window_fields([(0.0, math.inf)]), open_loop_torque=torque,
                              target_speed=self.target_speed_rad_s, proportional_gain=float(proportional_gain),
-                             integral_gain=self.integral_gain_nm_per_rad, floor=self.floor_nm, ceiling=self.ceiling_nm)
+                             integral_gain=self.integral_gain_nm_per_rad, floor=self.floor_nm,
+                             ceiling=self.ceiling_factor * torque)
 
     def model_parameters(self) -> dict[str, Params]:
         """The parameter sets of the run: the rig and the first row's controller (the grid sets k_p, tau)."""

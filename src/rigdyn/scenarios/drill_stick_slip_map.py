@@ -77,9 +77,9 @@ class StickSlipMapConfig(Config):
         return self.plant.model_copy(update=changes).params()
 
     def model_parameters(self) -> dict[str, Params]:
-        """The parameter sets of the run: the rig (the grid sets W_b and T_t, the J curve J)."""
-        return {"plant": self.plant.params(),
-                "controller": SlidingModeParams(open_loop_torque=self.motor_torques_nm[0])}
+        """The parameter sets of the run: the rig (the grid sets W_b and T_t, the J curve J; no controller
+        acts, the motor gives the grid's torque)."""
+        return {"plant": self.plant.params()}
 
 
 def steady_growth(plant: TwoDofParams, torque: float) -> tuple[np.ndarray | None, float]:
