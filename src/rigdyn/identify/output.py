@@ -172,26 +172,37 @@ def _label(var: xr.DataArray) -> str:
     return f"{var.attrs.get('long_name', var.name)} [{var.attrs.get('units', '?')}]"
 
 
+def _role(name: str, role: str) -> bool:
+    """``measured``, ``model_two_point`` or ``bit_speed_measured``: the variable's role in the overlay."""
+    return name.startswith(role) or name.endswith(f"_{role}")
+
+
 def _draw_series(ov: xr.Dataset, top, bottom, ok: bool) -> None:
-    x = ov[next(iter(ov.dims))] if "time" not in ov.coords else ov["time"]
+    x = ov["time"] if "time" in ov.coords else ov[next(iter(ov.dims))]
     style = "-" if ok else "--"
     suffix = "" if ok else f" ({_NOT_IDENTIFIED})"
-    measured = [n for n in ov.data_vars if str(n).startswith("measured")]
-    models = [n for n in ov.data_vars if str(n).startswith("model")]
+    on_x = [str(n) for n in ov.data_vars if ov[n].dims == x.dims]
+    measured = [n for n in on_x if _role(n, "measured")]
+    models = [n for n in on_x if _role(n, "model")]
+    residuals = [n for n in on_x if _role(n, "residual")]
     for n in measured:
         top.plot(x, ov[n], ".", ms=2, color="0.45", label=str(ov[n].attrs.get("long_name", n)))
     for i, n in enumerate(models):
         top.plot(x, ov[n], style, lw=1.1, color=f"C{i}", label=str(ov[n].attrs.get("long_name", n)) + suffix)
     if not measured and not models:  # an overlay of another shape: every series on the time axis
-        for i, n in enumerate(v for v in ov.data_vars if v != "residual" and ov[v].dims == x.dims):
-            top.plot(x, ov[n], style, lw=1.0, color=f"C{i}", label=str(n))
-    first = (measured + models + [v for v in ov.data_vars if ov[v].dims == x.dims])[:1]
+        for i, n in enumerate(v for v in on_x if v not in residuals):
+            top.plot(x, ov[n], style, lw=1.0, color=f"C{i}", label=n)
+    first = (measured + models + on_x)[:1]
     if first:
         top.set_ylabel(f"[{ov[first[0]].attrs.get('units', '?')}]")
-    if "residual" in ov:
-        bottom.plot(x, ov["residual"], ".", ms=2, color="C3" if not ok else "0.3")
+    for i, n in enumerate(residuals):
+        bottom.plot(x, ov[n], ".", ms=2, color=f"C{i}" if len(residuals) > 1 else ("0.3" if ok else "C3"),
+                    label=n if len(residuals) > 1 else None)
+    if residuals:
         bottom.axhline(0.0, color="0.6", lw=0.6)
-        bottom.set_ylabel(f"residual [{ov['residual'].attrs.get('units', '?')}]", fontsize=8)
+        bottom.set_ylabel(f"residual [{ov[residuals[0]].attrs.get('units', '?')}]", fontsize=8)
+        if len(residuals) > 1:
+            bottom.legend(fontsize=6, frameon=False)
     bottom.set_xlabel(_label(x))
 
 
