@@ -57,6 +57,8 @@ SCENARIOS: tuple[tuple[str, str, str], ...] = (
      'TDF keeps the rotation under 2.2 -> 1.4 -> 2.2 Hz with 10 % noise on the control or the excitation'),
     ('pendulum_initiation', 'pendulum_initiation',
      'Initiation of rotation from near rest: success rate and mean |u| per controller, frequency and p'),
+    ('map.pendulum_rotation', 'pendulum_map',
+     'Where the parametric pendulum rotates: rotating share of initial states over (p, w), with the fold'),
     ('fig6.11', 'waves_fig6_11_spectra',
      'Pierson-Moskowitz wave spectra for Hs = 1e-4 ... 1e-1 m and their peak frequencies'),
     ('fig6.12', 'waves_fig6_12_realisations',
