@@ -29,6 +29,10 @@ Workloads (full size; ``--quick`` shrinks every one to seconds, for CI: nothing 
   W5  2-DOF drill-string with the delayed sliding-mode controller, 1000 members over (w_d, lambda),
       90 s at dt = 1 ms.
 
+``--maps`` times the parameter maps (map.rotor, map.drill_delay, map.drill_stick_slip,
+map.pendulum_rotation) at their full sizes (targets: 10 minutes each on 2 cores) or, with ``--quick``,
+their quick variants (30 s), each in a fresh process from warm kernel caches, with its peak memory.
+
 ``--scaling`` adds W1's throughput at 250 ... 16 000 members and with 1 and 2 threads; ``--compile``
 times ``rigdyn reproduce --quick`` with empty and with warm kernel caches (several minutes) and the
 README's bouncing-ball example as a script in a first and a second process (``--only ''`` skips the
@@ -53,6 +57,8 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 WORKLOADS = ("W1", "W2", "W3", "W4", "W5")
+MAPS = ("map.rotor", "map.drill_delay", "map.drill_stick_slip", "map.pendulum_rotation")
+MAP_TARGET_S = {"full": 600.0, "quick": 30.0}
 SIZES = {
     "full": {"W1": {"members": 1000, "steps": 100_000}, "W2": {"grid": 200, "periods": 100},
              "W5": {"members": 1000, "duration": 90.0}},
@@ -319,9 +325,38 @@ def build_c(work: Path) -> tuple[Path | None, str]:
     return binary, "C reference: " + " ".join(cmd[:4])
 
 
+def map_run(id_: str, size: str, workers: int | None) -> dict:
+    """One parameter map through its scenario (run, metrics), as ``rigdyn reproduce`` runs it."""
+    from rigdyn.scenarios import registry
+
+    scenario = registry.get(id_)
+    config = scenario.quick_config() if size == "quick" else scenario.Config()
+    start = time.perf_counter()
+    ds = scenario.run(config, workers=workers or os.cpu_count() or 1)
+    quantities = scenario.metrics(ds)
+    held = sum(q.ok is True for q in quantities.values())
+    judged = sum(q.ok is not None for q in quantities.values())
+    return {"wall_s": time.perf_counter() - start, "note": f"claims {held} of {judged} hold"}
+
+
+def maps(size: str, workers: int) -> None:
+    """Wall time and peak memory of every map, each in its own process."""
+    print(f"\nparameter maps ({size} sizes, target {MAP_TARGET_S[size]:.0f} s each, {workers} workers)")
+    print(f"{'map':<24}{'wall s':>9}{'peak MB':>9}  note")
+    for id_ in MAPS:
+        r = measure(f"{id_}:map", size, workers)
+        if "error" in r:
+            print(f"{id_:<24}{'':>9}{'':>9}  failed: {r['error']}")
+            continue
+        within = "within" if r["wall_s"] <= MAP_TARGET_S[size] else "ABOVE"
+        print(f"{id_:<24}{r['wall_s']:>9.1f}{r['peak_mb']:>9.0f}  {within} target; {r['note']}")
+
+
 def child(task: str, size: str, workers: int | None, path: str | None = None) -> dict:
     """One measurement (run in its own process by :func:`measure`)."""
-    workload, engine = task.split(":")
+    workload, engine = task.rsplit(":", 1)
+    if engine == "map":
+        return map_run(workload, size, workers)
     s = SIZES[size]
     if engine == "c_input":
         return w1_c_input(**s["W1"], path=Path(path))
@@ -494,6 +529,7 @@ def main() -> int:
     parser.add_argument("--scaling", action="store_true", help="W1 against members and threads")
     parser.add_argument("--compile", action="store_true",
                         help="time rigdyn reproduce --quick cold and warm, and the README example as a script")
+    parser.add_argument("--maps", action="store_true", help="time the parameter maps (map.*)")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     parser.add_argument("--size", default="full", help=argparse.SUPPRESS)
     parser.add_argument("--members", type=int, help=argparse.SUPPRESS)
@@ -545,6 +581,8 @@ def main() -> int:
           "first call on a tiny input (numba cache load when warm).")
     if args.scaling:
         scaling(size, binary, work)
+    if args.maps:
+        maps(size, workers)
     if args.compile:
         compile_times()
     if args.json:
