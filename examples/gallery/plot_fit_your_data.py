@@ -1,0 +1,51 @@
+"""
+Your data: ``rigdyn fit`` on a CSV, then ``rigdyn run`` on the fitted TOML
+==========================================================================
+
+A measured record in, a scenario with its fitted parameters out. The record here is the run-up of
+the drill-string's top-drive motor shipped with rigdyn (synthetic: J_t w' + c_t w = T_t from rest,
+with noise; its header says how it was made); put your own file in its place. ``rigdyn fit motor``
+identifies the motor inertia J_t and damping c_t with their standard errors and writes, next to a
+JSON, a NetCDF file and a figure, a TOML config in the names of the Fig. 4.8 scenario; ``rigdyn run``
+runs the drill-string with them. Both are the command-line tools, called here from Python
+(``docs/fit.md`` has every kind of fit and the file format).
+"""
+
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+
+import rigdyn
+
+record = Path(rigdyn.__file__).parent / "data" / "records" / "synthetic_motor_run_up_low.csv"
+
+
+def rigdyn_command(*args):
+    """Run ``rigdyn ARGS`` and show what it prints."""
+    done = subprocess.run([sys.executable, "-m", "rigdyn", *map(str, args)], capture_output=True, text=True)
+    print(done.stdout + done.stderr)
+    done.check_returncode()
+
+
+with tempfile.TemporaryDirectory() as folder:
+    folder = Path(folder)
+    mine = shutil.copy(record, folder / "my_run_up.csv")
+    print("".join(open(mine).readlines()[:8]))  # comments, the header 'name [unit],...', the first rows
+
+    rigdyn_command("fit", "motor", mine, "--out", folder / "fit")
+    print((folder / "fit" / "motor.toml").read_text())
+
+    rigdyn_command("run", folder / "fit" / "motor.toml", "--out", folder / "run")
+
+    # the figures both commands wrote
+    for png in (folder / "fit" / "motor.png", folder / "run" / "fig4.8.png"):
+        image = plt.imread(png)
+        fig, ax = plt.subplots(figsize=(image.shape[1] / 100, image.shape[0] / 100), dpi=100)
+        ax.imshow(image)
+        ax.set_axis_off()
+        fig.subplots_adjust(0, 0, 1, 1)
+plt.show()
