@@ -101,12 +101,13 @@ def differences(expected: Verdicts, actual: Verdicts) -> list[str]:
 
 
 def record(summary: Mapping[str, Any], path: str | Path | None = None) -> Path:
-    """Write a run's verdicts as the expectations of its mode, keeping the other mode's.
+    """Write a run's verdicts as the expectations of its mode, keeping the other mode's and, of its
+    mode, those of the scenarios it did not run.
 
     Parameters
     ----------
     summary : Mapping[str, Any]
-        A summary.json document of a run of every scenario with its default configuration.
+        A summary.json document of a run of scenarios with their default configurations.
     path : str or Path, optional
         The expectations file; :data:`EXPECTED_PATH` by default.
 
@@ -125,7 +126,8 @@ def record(summary: Mapping[str, Any], path: str | Path | None = None) -> Path:
         raise ValueError(f"scenarios: got failed runs of {', '.join(failed)}; allowed: a run where all finished")
     path = Path(path or EXPECTED_PATH)
     data = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
-    data["quick" if summary["quick"] else "full"] = verdicts(summary)
+    mode = "quick" if summary["quick"] else "full"
+    data[mode] = {**data.get(mode, {}), **verdicts(summary)}
     path.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     return path
 
