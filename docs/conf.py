@@ -12,6 +12,7 @@ import importlib
 import inspect
 import os
 import pkgutil
+import re
 
 from sphinx.errors import PycodeError
 from sphinx.pycode import ModuleAnalyzer
@@ -84,6 +85,7 @@ sphinx_gallery_conf = {
     "reset_modules": ("matplotlib",),
     "show_memory": False,
     "plot_gallery": "True",
+    "write_computation_times": False,
 }
 
 
@@ -175,7 +177,8 @@ def _data_docstring(app, what, name, obj, options, lines):
     """A re-exported constant: the doc comment where it is assigned, not its type's docstring."""
     if what != "data":
         return
-    if lines and obj.__doc__ is not None and "\n".join(lines).strip() == type(obj).__doc__.strip():
+    inherited = " ".join((type(obj).__doc__ or "").split())
+    if inherited and " ".join(" ".join(lines).split()) == inherited:
         lines.clear()
     if lines:
         return
@@ -186,12 +189,22 @@ def _data_docstring(app, what, name, obj, options, lines):
             docs = ModuleAnalyzer.for_module(info.name).find_attr_docs()
         except PycodeError:
             continue
-        if ("", attr) in docs and getattr(importlib.import_module(info.name), attr, None) is obj:
+        module = importlib.import_module(info.name)
+        if getattr(module, attr, None) is not obj:
+            continue
+        if ("", attr) in docs:
             lines.extend(docs[("", attr)])
             return
+        # else the comment that ends the assignment's line: THETA, OMEGA = 0, 1  # state indices
+        assigned = re.compile(rf"^(?:[A-Za-z_]\w*\s*,\s*)*{attr}\b(?:\s*,\s*[A-Za-z_]\w*)*\s*(?::[^=]*)?=[^#]*#\s*(.+)$")
+        for line in inspect.getsource(module).splitlines():
+            found = assigned.match(line)
+            if found:
+                lines.append(found.group(1).strip())
+                return
 
 
 def setup(app):
     app.config._rigdyn_public = _public_names()
     app.connect("missing-reference", _resolve_private_path)
-    app.connect("autodoc-process-docstring", _data_docstring)
+    app.connect("autodoc-process-docstring", _data_docstring, priority=100)  # before numpydoc

@@ -38,7 +38,7 @@ print(f"stick-slip frequency {frequency:.3f} Hz (thesis: 0.49 Hz); bit stuck {st
 fig, ax = plt.subplots(figsize=(6, 3.5))
 ax.plot(sol.t, top_speed, label="top (motor)")
 ax.plot(sol.t, bit_speed, label="bit", lw=1)
-ax.set(xlabel="t [s]", ylabel="angular velocity [rad/s]", xlim=(60, 120),
+ax.set(xlabel="t [s]", ylabel="angular velocity [rad/s]", xlim=(60, 120), ylim=(-0.5, 8.0),
        title=f"Fig. 4.8: stick-slip at {frequency:.3f} Hz")
-ax.legend()
+ax.legend(ncols=2, loc="upper center")
 plt.show()
