@@ -315,3 +315,16 @@ def test_list_and_version_import_no_rig_and_no_numerics() -> None:
     lines = done.stdout.splitlines()
     assert lines[0].startswith("fig3.18 ") and lines[-1] == "[]", lines
     assert f"rigdyn {rigdyn.__version__}" in lines
+
+
+def test_a_setting_without_effect_is_a_warning_before_the_run(tmp_path: Path) -> None:
+    # fig6.4's bang-bang command k sgn(theta') is clipped at the motor limit: a larger gain does nothing
+    from rigdyn.scenarios.pendulum_fig6_4_bang_bang import BangBangConfig
+
+    config = BangBangConfig.from_dict({"bang_bang_gain": 0.5, "motor_limit": 0.3})
+    assert config.notices() == ["bang_bang_gain: 0.5 exceeds motor_limit = 0.3: the bang-bang command k sgn(theta') "
+                                "is clipped to the limit, so a gain above it changes nothing"]
+    assert BangBangConfig().notices() == []
+    quiet = BangBangConfig.from_dict({"controllers": ["none"], "tdf_gain": 0.2})
+    assert quiet.notices() == ["tdf_gain: set, but no controller acts (controllers = ['none']): it has no effect"]
+

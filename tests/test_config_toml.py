@@ -4,11 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pydantic
 import pytest
 from click.testing import CliRunner
 
 from rigdyn.cli import cli
 from rigdyn.config import Config, load_toml
+from rigdyn import config_toml as config_toml_module
 from rigdyn.config_toml import config_toml, unit_of
 from rigdyn.scenarios import registry
 
@@ -66,3 +68,34 @@ def test_units_are_read_from_the_name(name: str, unit: str | None) -> None:
 def test_unknown_scenario_is_one_line_with_status_2() -> None:
     result = CliRunner().invoke(cli, ["show", "fig9.9"], standalone_mode=False)
     assert result.exit_code == 2 or result.return_value == 2
+
+
+def _fields_without_meaning(config: Config, path: tuple[str, ...] = ()) -> list[str]:
+    """Every field ``rigdyn show`` writes for ``config`` (nested tables included) with no meaning."""
+    model = type(config)
+    comments = config_toml_module._source_comments(model)
+    missing: list[str] = []
+    for name, info in model.model_fields.items():
+        value = getattr(config, name)
+        key = info.alias or name
+        if isinstance(value, pydantic.BaseModel):
+            missing += _fields_without_meaning(value, (*path, key))
+        elif config_toml_module._models(value):
+            for i, item in enumerate(value):
+                missing += _fields_without_meaning(item, (*path, f"{key}[{i}]"))
+        elif not ((info.description or "").strip() or comments.get(name, "").strip()):
+            missing.append(f"{'.'.join((*path, key))} ({model.__module__}.{model.__qualname__})")
+    return missing
+
+
+@pytest.mark.parametrize("id_", SCENARIOS)
+def test_every_shown_field_says_what_it_means(id_: str) -> None:
+    missing = _fields_without_meaning(registry.get(id_).Config())
+    assert not missing, "fields with neither a description nor a comment on their line:\n" + "\n".join(missing)
+
+
+@pytest.mark.parametrize("id_", SCENARIOS)
+def test_no_default_setup_warns(id_: str) -> None:
+    # a notice is for a user's choice that does nothing; the scenarios' own setups make none
+    scenario = registry.get(id_)
+    assert scenario.Config().notices() == [] and scenario.quick_config().notices() == []

@@ -258,6 +258,8 @@ def run(
         raise ConfigError("scenario", id_, f"a scenario id, one of {known}")
     scenario = registry.get(id_)
     config = scenario.Config.from_dict(data)
+    for notice in config.notices():
+        click.echo(f"rigdyn: warning: {notice}", err=True)
     jobs = [(scenario, lambda: config)]
     choice = ExecutorChoice(scheduler, cluster, workers)
     folder = _output_folder(out)
@@ -415,8 +417,12 @@ def _run_one(
     finally:
         if figure is not None:
             plt.close(figure)  # figures made through pyplot stay alive until closed
-    return scenario_entry(scenario.title, ran + time.perf_counter() - start, quantities, config=config,
-                          changed=changed)
+    entry = scenario_entry(scenario.title, ran + time.perf_counter() - start, quantities, config=config,
+                           changed=changed)
+    notices = config.notices()
+    if notices:
+        entry["warnings"] = notices
+    return entry
 
 
 def _setup_of(scenario: Scenario, config: Config) -> Config:

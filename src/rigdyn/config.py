@@ -183,6 +183,13 @@ class Config(pydantic.BaseModel):
             raise config_error(error, cls, prefix=prefix) from None
 
 
+    def notices(self) -> list[str]:
+        """Settings that are valid but do nothing, or less than their value says (a gain beyond the limit
+        that clips the command, a noise on a signal no controller uses): one sentence each, naming the
+        field. ``rigdyn run`` prints them as warnings before it runs, and the summary keeps them.
+        A config with such settings overrides this; the base has none."""
+        return []
+
     def changes_from(self, reference: Config) -> list[str]:
         """Dotted names of the fields whose values differ from ``reference``'s (nested tables walked,
         a list compared whole), in field order: what a user's config changed in a scenario's setup."""

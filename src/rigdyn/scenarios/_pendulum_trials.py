@@ -74,6 +74,24 @@ class InitiationConfig(Config):
     save_interval_s: pydantic.PositiveFloat = 0.05  # a multiple of the 1 ms step
     seed: int = pydantic.Field(20240601, ge=0)
 
+    def notices(self) -> list[str]:
+        """Settings that change nothing in this config (see :meth:`rigdyn.config.Config.notices`)."""
+        out = []
+        acting = set(self.controllers) - {"none"}
+        if acting & {"bang_bang", "bang_bang_orbit"} and self.bang_bang_gain > self.motor_limit:
+            out.append(f"bang_bang_gain: {self.bang_bang_gain} exceeds motor_limit = {self.motor_limit}: the bang-bang "
+                       "command k sgn(theta') is clipped to the limit, so a gain above it changes nothing")
+        # a value other than the default is what a user chose (a file from `rigdyn show` names every field)
+        chosen = {name for name, info in type(self).model_fields.items() if getattr(self, name) != info.default}
+        if not acting:
+            for name in ("control_noise", "bang_bang_gain", "velocity_comparison_gain", "tdf_gain"):
+                if name in chosen:
+                    out.append(f"{name}: set, but no controller acts (controllers = ['none']): it has no effect")
+        if "fixed_lag_s" in chosen and (self.tdf_lag != "fixed" or not acting & {"tdf", "tdf_literal"}):
+            out.append(f"fixed_lag_s: {self.fixed_lag_s} has no effect unless tdf_lag = 'fixed' and a tdf controller "
+                       "acts")
+        return out
+
     @pydantic.field_validator("controllers", "frequencies_hz", "p_values")
     @classmethod
     def _distinct(cls, values: tuple, info: pydantic.ValidationInfo) -> tuple:
