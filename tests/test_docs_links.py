@@ -2,11 +2,12 @@
 
 Links are Markdown links and images (``[text](path)``, ``![alt](path)``), reference definitions
 (``[id]: path``) and HTML ``href``/``src`` attributes, outside code; web addresses and in-page
-anchors are not checked. Repository paths quoted as code (```docs/scale-out.md```, a path that
+anchors are not checked. Repository paths quoted as code (``docs/scale-out.md``, a path that
 starts with one of the repository's top folders) are checked the same way, since the pages point
-at files that way too. Quick: no Sphinx, only the files.
+at files that way too; build outputs (paths in .gitignore) are not. Quick: no Sphinx, only the files.
 """
 
+import fnmatch
 import re
 from pathlib import Path
 
@@ -31,10 +32,22 @@ def links(text: str) -> list[str]:
     return [m.group(1) for pattern in (INLINE_LINK, REFERENCE, HTML) for m in pattern.finditer(prose)]
 
 
+def ignored(path: str) -> bool:
+    """Whether ``path`` is one the repository ignores (a build output such as docs/_build/html)."""
+    patterns = [line.strip().rstrip("/") for line in (ROOT / ".gitignore").read_text().splitlines()
+                if line.strip() and not line.startswith(("#", "!"))]
+    parts = path.rstrip("/").split("/")
+    prefixes = ["/".join(parts[:n]) for n in range(1, len(parts) + 1)]
+    return any(fnmatch.fnmatch(prefix, pattern) or fnmatch.fnmatch(part, pattern)
+               for prefix, part in zip(prefixes, parts) for pattern in patterns)
+
+
 def quoted_paths(text: str) -> list[str]:
-    """Repository paths written as code spans in the prose (``docs/verdicts.md``, ``src/rigdyn/``)."""
+    """Repository paths written as code spans in the prose (``docs/verdicts.md``, ``src/rigdyn/``),
+    build outputs (ignored paths) left out."""
     spans = (m.group(2).strip() for m in CODE_SPAN.finditer(FENCE.sub(" ", text)))
-    return [s for s in spans if s.split("/")[0] in TOP_FOLDERS and "/" in s and not PLACEHOLDER.search(s)]
+    return [s for s in spans if s.split("/")[0] in TOP_FOLDERS and "/" in s and not PLACEHOLDER.search(s)
+            and not ignored(s)]
 
 
 def target_path(page: Path, target: str) -> Path:
@@ -70,4 +83,5 @@ def test_the_link_finder_finds_links():
     text = ("See [the guide](docs/develop.md#tests), ![plot](img/a.png \"title\") and <a href=\"x.html\">x</a>.\n"
             "[ref]: ../other.md\n`[not](a-link.md)`\n```\n[nor](this.md)\n```\n")
     assert links(text) == ["docs/develop.md#tests", "img/a.png", "../other.md", "x.html"]
-    assert quoted_paths("`docs/scale-out.md`, `src/rigdyn/<rig>/model.py`, `rigdyn run`") == ["docs/scale-out.md"]
+    assert quoted_paths("`docs/scale-out.md`, `src/rigdyn/<rig>/model.py`, `rigdyn run`, `docs/_build/html`") == [
+        "docs/scale-out.md"]
