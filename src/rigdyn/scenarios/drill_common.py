@@ -209,11 +209,11 @@ class LawConfig(Config):
         The bit-speed unit lambda_d and lambda_str were fitted in.
     """
 
-    lambda_s_m: pydantic.NonNegativeFloat
-    lambda_k_m: pydantic.NonNegativeFloat
-    lambda_d_per_speed_unit: pydantic.NonNegativeFloat
-    lambda_str_m_per_speed_unit: pydantic.NonNegativeFloat
-    speed_unit: Literal["rad/s", "rpm"] = "rad/s"
+    lambda_s_m: pydantic.NonNegativeFloat  # mu_s R, static friction coefficient times bit radius
+    lambda_k_m: pydantic.NonNegativeFloat  # mu_k R, kinetic friction coefficient times bit radius
+    lambda_d_per_speed_unit: pydantic.NonNegativeFloat  # d_c R, decay rate times bit radius [1/(speed unit)]
+    lambda_str_m_per_speed_unit: pydantic.NonNegativeFloat  # mu_str R^2, Stribeck coefficient [m/(speed unit)]
+    speed_unit: Literal["rad/s", "rpm"] = "rad/s"  # bit-speed unit lambda_d and lambda_str were fitted in
 
     @classmethod
     def example(cls) -> "LawConfig":
@@ -235,8 +235,8 @@ class FrictionChoice(Config):
     the row or an explicit ``[law]`` table, never both (the row's default stands when neither is given).
     """
 
-    speed_unit: Literal["rad/s", "rpm"] = "rad/s"
-    law: LawConfig | None = None
+    speed_unit: Literal["rad/s", "rpm"] = "rad/s"  # bit-speed unit the Table 3.3 row's lambda_d, lambda_str are in
+    law: LawConfig | None = None  # an explicit bit-rock law instead of the Table 3.3 row ("none": the row)
 
     ROW_FIELD: ClassVar[str] = "friction_row_kn"  # the name of the subclass's row field
 
@@ -282,13 +282,13 @@ class PlantConfig(FrictionChoice):
     either way the law acts at the weight on bit ``wob_n`` [N].
     """
 
-    friction_row_kn: Positive | None = 1.88
-    wob_n: Positive = WOB_12_DISKS
-    motor_inertia_kgm2: Positive = 13.93
-    motor_damping_nms_per_rad: Positive = 11.38
-    bha_inertia_kgm2: Positive = INFERRED_J_12_DISKS
-    string_damping_nms_per_rad: float = pydantic.Field(0.005, ge=0.0)
-    string_stiffness_nm_per_rad: Positive = 10.0
+    friction_row_kn: Positive | None = 1.88  # Table 3.3 row (its weight on bit) whose friction the bit-rock law takes
+    wob_n: Positive = WOB_12_DISKS  # weight on bit W_b the law acts at (12 disks), section 4.3.2
+    motor_inertia_kgm2: Positive = 13.93  # motor and gearing inertia J_t, Table 4.2 mean
+    motor_damping_nms_per_rad: Positive = 11.38  # motor and gearing damping c_t, Table 4.2 mean
+    bha_inertia_kgm2: Positive = INFERRED_J_12_DISKS  # BHA inertia J (12 disks), inferred from Fig. 4.8
+    string_damping_nms_per_rad: float = pydantic.Field(0.005, ge=0.0)  # string damping c, section 4.3.2
+    string_stiffness_nm_per_rad: Positive = 10.0  # string torsional stiffness k, section 4.3.2
 
     _a_table_row = pydantic.field_validator("friction_row_kn")(table_row)
 
@@ -303,9 +303,9 @@ class PlantConfig(FrictionChoice):
 class ActuatorConfig(Config):
     """The motor as an actuator (section 4.6): delay [s], torque floor and ceiling [N m] (None: none)."""
 
-    delay_s: float = pydantic.Field(ACTUATOR_DELAY, ge=0.0)
-    floor_nm: float | None = ACTUATOR_FLOOR
-    ceiling_nm: float | None = None
+    delay_s: float = pydantic.Field(ACTUATOR_DELAY, ge=0.0)  # motor dead time, section 4.6
+    floor_nm: float | None = ACTUATOR_FLOOR  # smallest torque the motor applies (T_c = 0 %), section 4.6
+    ceiling_nm: float | None = None  # largest torque the motor applies (none given in the thesis)
 
     def params(self) -> Actuator:
         """The loop's actuator (its delay; the floor and the ceiling act in the controller's command)."""
@@ -323,20 +323,20 @@ class ActuatorConfig(Config):
 class SlidingModeConfig(Config):
     """Sliding-mode settings (section 4.4.2; case 1 by default)."""
 
-    target_speed_rad_s: Positive = 3.1
-    surface_gain_per_s: Positive = 0.8
-    c_hat_nms_per_rad: float = 0.0051
-    ct_hat_nms_per_rad: float = 10.47
-    k_hat_nm_per_rad: float = 10.0
-    jt_hat_kgm2: float = 13.92
-    m_c: float = pydantic.Field(0.00255, ge=0.0)
-    m_ct: float = pydantic.Field(3.0, ge=0.0)
-    m_k: float = pydantic.Field(5.0, ge=0.0)
-    m_jt: float = pydantic.Field(2.0, ge=0.0)
-    delta1_rad_s: Positive = 0.01
-    delta2: float = pydantic.Field(1e-5, ge=0.0)
-    kappa_nms_per_rad: float = pydantic.Field(1.0, ge=0.0)
-    open_loop_torque_nm: Positive = OPEN_LOOP_TORQUE
+    target_speed_rad_s: Positive = 3.1  # desired top and bit speed w_d
+    surface_gain_per_s: Positive = 0.8  # sliding-surface gain lambda
+    c_hat_nms_per_rad: float = 0.0051  # estimated string damping c^
+    ct_hat_nms_per_rad: float = 10.47  # estimated motor damping c_t^
+    k_hat_nm_per_rad: float = 10.0  # estimated string stiffness k^
+    jt_hat_kgm2: float = 13.92  # estimated motor inertia J_t^
+    m_c: float = pydantic.Field(0.00255, ge=0.0)  # bound M_c on |c^ - c| [N m s/rad]
+    m_ct: float = pydantic.Field(3.0, ge=0.0)  # bound M_ct on |c_t^ - c_t| [N m s/rad]
+    m_k: float = pydantic.Field(5.0, ge=0.0)  # bound M_k on |k^ - k| [N m/rad]
+    m_jt: float = pydantic.Field(2.0, ge=0.0)  # bound M_Jt on |J_t^ - J_t| [kg m^2]
+    delta1_rad_s: Positive = 0.01  # boundary-layer width delta1
+    delta2: float = pydantic.Field(1e-5, ge=0.0)  # boundary-layer decay rate delta2 [1/(unit of int q_i)]
+    kappa_nms_per_rad: float = pydantic.Field(1.0, ge=0.0)  # proportional reaching gain kappa
+    open_loop_torque_nm: Positive = OPEN_LOOP_TORQUE  # motor torque T_0 while the controller is off, section 4.3.2
 
     def params(self, windows, actuator: ActuatorConfig) -> SlidingModeParams:
         return SlidingModeParams(

@@ -45,8 +45,8 @@ ACTUATORS = {"delay_floor": "0.4 s delay and floor", "floor_only": "floor, no de
 class PIConfig(Config):
     """PI speed loop gains: proportional k_p [N m s/rad], integral k_i [N m/rad]."""
 
-    proportional_gain: Positive = PISpeedParams.proportional_gain
-    integral_gain: float = pydantic.Field(PISpeedParams.integral_gain, ge=0.0)
+    proportional_gain: Positive = PISpeedParams.proportional_gain  # proportional gain k_p [N m s/rad]
+    integral_gain: float = pydantic.Field(PISpeedParams.integral_gain, ge=0.0)  # integral gain k_i [N m/rad]
 
     def gains(self) -> dict[str, float]:
         """The law-specific fields of the controller's Params."""
@@ -57,12 +57,14 @@ class SoftTorqueConfig(PIConfig):
     """Soft-torque style loop: PI gains, torque gain g_T [rad/(s N m)], filter time tau [s], and the string
     stiffness k^ [N m/rad] and damping c^ [N m s/rad] from which it estimates the string torque."""
 
-    proportional_gain: Positive = SoftTorqueParams.proportional_gain
-    integral_gain: float = pydantic.Field(SoftTorqueParams.integral_gain, ge=0.0)
-    torque_gain: float = pydantic.Field(SoftTorqueParams.torque_gain, ge=0.0)
-    filter_time: Positive = SoftTorqueParams.filter_time
-    k_hat_nm_per_rad: float = pydantic.Field(SoftTorqueParams.k_hat, ge=0.0)
-    c_hat_nms_per_rad: float = pydantic.Field(SoftTorqueParams.c_hat, ge=0.0)
+    proportional_gain: Positive = SoftTorqueParams.proportional_gain  # proportional gain k_p [N m s/rad]
+    integral_gain: float = pydantic.Field(SoftTorqueParams.integral_gain, ge=0.0)  # integral gain k_i [N m/rad]
+    torque_gain: float = pydantic.Field(SoftTorqueParams.torque_gain, ge=0.0,
+                                        description="set-point drop g_T per N m of high-passed string torque "
+                                                    "[rad/(s N m)]")
+    filter_time: Positive = SoftTorqueParams.filter_time  # time constant tau of the string-torque high-pass [s]
+    k_hat_nm_per_rad: float = pydantic.Field(SoftTorqueParams.k_hat, ge=0.0)  # string stiffness k^ of the estimate
+    c_hat_nms_per_rad: float = pydantic.Field(SoftTorqueParams.c_hat, ge=0.0)  # string damping c^ of the estimate
 
     def gains(self) -> dict[str, float]:
         return super().gains() | {"torque_gain": self.torque_gain, "filter_time": self.filter_time,
@@ -72,18 +74,18 @@ class SoftTorqueConfig(PIConfig):
 class ComparisonConfig(Config):
     """Controller comparison on the Fig. 4.8 rig (SI)."""
 
-    duration_s: Positive = 150.0
-    switch_on_s: Positive = 30.0
-    measure_last_s: Positive = 20.0
-    uncontrolled_window_s: TimeWindow = (100.0, 150.0)
-    save_step_s: Positive = SAVE_STEP_S
+    duration_s: Positive = 150.0  # simulated time from rest
+    switch_on_s: Positive = 30.0  # time at which each controller switches on
+    measure_last_s: Positive = 20.0  # length of the run's end on which the controlled amplitudes are measured
+    uncontrolled_window_s: TimeWindow = (100.0, 150.0)  # window of the open-loop run giving the stick-slip amplitude
+    save_step_s: Positive = SAVE_STEP_S  # sampling step of the stored histories
     plant: PlantConfig = PlantConfig()
     actuator: ActuatorConfig = ActuatorConfig()
     sliding_mode: SlidingModeConfig = SlidingModeConfig()
     pi_speed: PIConfig = PIConfig()
     soft_torque: SoftTorqueConfig = SoftTorqueConfig()
-    tune_baselines: bool = False
-    rtol: Positive = 1e-9
+    tune_baselines: bool = False  # rerun the gain grid on the delayed rig and use its best baseline gains
+    rtol: Positive = 1e-9  # relative tolerance of the integrator (absolute: rtol / 100) [1]
 
     @pydantic.model_validator(mode="after")
     def _window_inside(self):

@@ -62,14 +62,14 @@ class DelayChartConfig(Config):
     floor_nm: float = ACTUATOR_FLOOR  # smallest motor torque, section 4.6
     # largest motor torque as a multiple of the steady-drilling torque: not in the thesis; it keeps the
     # unstable runs bounded (stick-slip, not a runaway) and lies far from the small deviations of the chart
-    ceiling_factor: float = pydantic.Field(2.5, gt=1.0)
+    ceiling_factor: float = pydantic.Field(2.5, gt=1.0)  # largest motor torque / steady-drilling torque [1]
     duration_s: Positive = 130.0  # length of each run
     window_s: TimeWindow = (30.0, 130.0)  # growth between its halves, range and frequency over the second
     save_step_s: Positive = 0.01  # sampling of each run
     rtol: Positive = 1e-9  # relative tolerance of the event-accurate integrator
     # Chebyshev intervals of the root finder: the collocation only seeds Newton on the characteristic
     # equation, and 16 finds the same rightmost roots as 40 (to 1e-15) on this loop at a tenth of the cost
-    root_nodes: int = pydantic.Field(16, ge=4)
+    root_nodes: int = pydantic.Field(16, ge=4)  # Chebyshev collocation intervals of the characteristic-root finder
 
     @pydantic.field_validator("delays_s")
     @classmethod

@@ -76,7 +76,7 @@ def _motor_table(name: str, columns: tuple[str, ...], rows: int | None = None) -
 class MotorPairsConfig(Config):
     """Table 4.1 has no settings beyond the data file."""
 
-    table: str = TABLE_4_1
+    table: str = TABLE_4_1  # CSV stem in rigdyn/data of the Table 4.1 steady drilling runs
 
     @pydantic.field_validator("table")
     @classmethod
@@ -159,13 +159,13 @@ class MotorTorquePairs:
 class MotorRunUpConfig(Config):
     """Table 4.2 and a synthetic run-up record (SI)."""
 
-    table: str = TABLE_4_2
-    linear_part_s: pydantic.PositiveFloat = LINEAR_PART_S
-    synthetic_duration_s: pydantic.PositiveFloat = 12.0
-    synthetic_step_s: pydantic.PositiveFloat = 0.01
-    synthetic_noise_rad_s: float = pydantic.Field(0.01, ge=0.0)
-    synthetic_torque_nm: pydantic.PositiveFloat = 28.414
-    seed: int = 42
+    table: str = TABLE_4_2  # CSV stem in rigdyn/data of the Table 4.2 run-ups
+    linear_part_s: pydantic.PositiveFloat = LINEAR_PART_S  # t_l of Eq. 4.14: run-up start fitted by a line
+    synthetic_duration_s: pydantic.PositiveFloat = 12.0  # length of the synthetic run-up record
+    synthetic_step_s: pydantic.PositiveFloat = 0.01  # sampling step of the synthetic run-up record
+    synthetic_noise_rad_s: float = pydantic.Field(0.01, ge=0.0)  # standard deviation of the synthetic speed's noise
+    synthetic_torque_nm: pydantic.PositiveFloat = 28.414  # constant motor torque T_t of the synthetic run-up
+    seed: int = 42  # seed of the synthetic record's noise
 
     @pydantic.field_validator("table")
     @classmethod

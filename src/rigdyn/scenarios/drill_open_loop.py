@@ -43,11 +43,11 @@ Positive = pydantic.PositiveFloat
 class OpenLoopRunConfig(Config):
     """What both open-loop runs share: the run, its measuring window and the J sweep (SI)."""
 
-    duration_s: Positive = 200.0
-    window_start_s: float = pydantic.Field(100.0, ge=0.0)
-    save_step_s: Positive = SAVE_STEP_S
-    calibration_inertias_kgm2: tuple[Positive, ...] = pydantic.Field(min_length=2)
-    rtol: Positive = 1e-10
+    duration_s: Positive = 200.0  # simulated time from rest
+    window_start_s: float = pydantic.Field(100.0, ge=0.0)  # start of the measuring window, which runs to duration_s
+    save_step_s: Positive = SAVE_STEP_S  # sampling step of the stored histories
+    calibration_inertias_kgm2: tuple[Positive, ...] = pydantic.Field(min_length=2)  # BHA inertias J of the sweep
+    rtol: Positive = 1e-10  # relative tolerance of the integrator (absolute: rtol / 100) [1]
 
     @pydantic.field_validator("calibration_inertias_kgm2")
     @classmethod
@@ -74,17 +74,17 @@ class OneDofConfig(FrictionChoice, OpenLoopRunConfig):
     """
 
     ROW_FIELD: ClassVar[str] = "wob_row_kn"
-    wob_row_kn: Positive | None = 2.19
+    wob_row_kn: Positive | None = 2.19  # Table 3.3 row whose friction and weight on bit the law takes
     wob_n: Positive | None = None  # weight on bit W_b [N]; None: the row's (required with an explicit law)
-    bha_inertia_kgm2: Positive = INFERRED_J_16_DISKS
-    string_damping_nms_per_rad: float = pydantic.Field(0.005, ge=0.0)
-    string_stiffness_nm_per_rad: Positive = 19.0
-    top_speed_rad_s: Positive = 3.419
-    top_amplitude_rad_s: float = pydantic.Field(0.064, ge=0.0)
-    top_frequency_rad_s: Positive = 3.415
-    top_phase_rad: float = 0.0
+    bha_inertia_kgm2: Positive = INFERRED_J_16_DISKS  # BHA inertia J (16 disks), inferred from Fig. 4.3
+    string_damping_nms_per_rad: float = pydantic.Field(0.005, ge=0.0)  # string damping c, section 4.1.2
+    string_stiffness_nm_per_rad: Positive = 19.0  # string torsional stiffness k, section 4.1.2
+    top_speed_rad_s: Positive = 3.419  # mean prescribed top speed w_t, section 4.1.2
+    top_amplitude_rad_s: float = pydantic.Field(0.064, ge=0.0)  # amplitude A_p of the top-speed perturbation
+    top_frequency_rad_s: Positive = 3.415  # angular frequency w_p of the top-speed perturbation
+    top_phase_rad: float = 0.0  # phase theta_p of the top-speed perturbation
     calibration_inertias_kgm2: tuple[Positive, ...] = pydantic.Field((1.5, 1.56, 1.59, 1.62, 1.65, 1.68, 1.74),
-                                                                      min_length=2)
+                                                                      min_length=2)  # BHA inertias J of the sweep
 
     _a_table_row = pydantic.field_validator("wob_row_kn")(table_row)
 
@@ -234,11 +234,11 @@ class OneDofStickSlip:
 class TwoDofConfig(OpenLoopRunConfig):
     """Fig. 4.8 / 4.9 setup (SI; the WOB row in kN names the Table 3.3 row of the friction parameters)."""
 
-    zoom_s: TimeWindow = (100.0, 110.0)
-    motor_torque_nm: Positive = OPEN_LOOP_TORQUE
-    plant: PlantConfig = PlantConfig()
+    zoom_s: TimeWindow = (100.0, 110.0)  # time window of the zoomed panel and of the bit-torque range (Fig. 4.9)
+    motor_torque_nm: Positive = OPEN_LOOP_TORQUE  # constant motor torque T_t, section 4.3.2
+    plant: PlantConfig = PlantConfig()  # the 2-DOF rig
     calibration_inertias_kgm2: tuple[Positive, ...] = pydantic.Field((1.0, 1.05, 1.1, 1.13, 1.16, 1.2, 1.26),
-                                                                      min_length=2)
+                                                                      min_length=2)  # BHA inertias J of the sweep
 
     def model_parameters(self) -> dict[str, Params]:
         """The parameter sets the run uses (the J sweep varies bha_inertia about them); the controller never

@@ -46,15 +46,15 @@ LIMIT_CYCLE_RAD_S = 0.1  # peak-to-peak bit speed above which a run has not conv
 class SlidingModeRunConfig(Config):
     """One sliding-mode scenario: plant, controller, actuator, windows and measurement (SI)."""
 
-    duration_s: Positive = 90.0
-    windows_s: tuple[tuple[float, float | None], ...] = ((30.0, None),)
-    measure_last_s: Positive = 20.0
-    save_step_s: Positive = SAVE_STEP_S
-    plant: PlantConfig = PlantConfig()
-    controller: SlidingModeConfig = SlidingModeConfig()
-    actuator: ActuatorConfig = ActuatorConfig(delay_s=0.0, floor_nm=None)
+    duration_s: Positive = 90.0  # simulated time from rest
+    windows_s: tuple[tuple[float, float | None], ...] = ((30.0, None),)  # controller (on, off) times; "none": stays on
+    measure_last_s: Positive = 20.0  # length of the run's end on which the limit cycle is measured
+    save_step_s: Positive = SAVE_STEP_S  # sampling step of the stored histories
+    plant: PlantConfig = PlantConfig()  # the 2-DOF rig
+    controller: SlidingModeConfig = SlidingModeConfig()  # the sliding-mode controller
+    actuator: ActuatorConfig = ActuatorConfig(delay_s=0.0, floor_nm=None)  # the motor as an actuator (ideal here)
     variants: bool = False  # also run with the floor alone and with the delay alone
-    rtol: Positive = 1e-10
+    rtol: Positive = 1e-10  # relative tolerance of the integrator (absolute: rtol / 100) [1]
 
     @pydantic.field_validator("windows_s")
     @classmethod
@@ -269,8 +269,8 @@ class DelayedCase2Config(DelayedCase1Config):
 class WindowsConfig(SlidingModeRunConfig):
     """Fig. 4.21: case 1, delay and floor, controller on in two windows, 250 s (SI)."""
 
-    duration_s: Positive = 250.0
-    windows_s: tuple[tuple[float, float | None], ...] = FIG_4_21_WINDOWS
+    duration_s: Positive = 250.0  # simulated time from rest
+    windows_s: tuple[tuple[float, float | None], ...] = FIG_4_21_WINDOWS  # controller (on, off) times, section 4.6
     actuator: ActuatorConfig = ActuatorConfig()
     settle_s: Positive = 10.0  # measures in each window start this long after its switching [s]
 

@@ -34,19 +34,19 @@ Positive = pydantic.PositiveFloat
 class Table43Config(Config):
     """Table 4.3 in the model (SI)."""
 
-    duration_s: Positive = 200.0  # cases a and b converge slowly: measure them settled
-    switch_on_s: Positive = 30.0
-    measure_last_s: Positive = 20.0
-    uncontrolled_window_s: TimeWindow = (100.0, 200.0)
-    save_step_s: Positive = SAVE_STEP_S
+    duration_s: Positive = 200.0  # simulated time from rest; cases a and b converge slowly: measure them settled
+    switch_on_s: Positive = 30.0  # time at which the controller switches on
+    measure_last_s: Positive = 20.0  # length of the run's end giving each case's amplitude A_c
+    uncontrolled_window_s: TimeWindow = (100.0, 200.0)  # window of the open-loop run giving the amplitude A_un
+    save_step_s: Positive = SAVE_STEP_S  # sampling step of the stored histories
     plant: PlantConfig = PlantConfig()
     actuator: ActuatorConfig = ActuatorConfig()
     # the settings Table 4.3 does not list (section 4.4.2), and the open-loop torque before switch-on; each
     # case replaces w_d, lambda, c_t^, M_ct, J_t^ and M_Jt with its row
     controller: SlidingModeConfig = SlidingModeConfig()
     cases: tuple[Literal["a", "b", "c", "d", "e", "f"], ...] = pydantic.Field(("a", "b", "c", "d", "e", "f"),
-                                                                             min_length=1)
-    rtol: Positive = 1e-10
+                                                                             min_length=1)  # Table 4.3 cases to run
+    rtol: Positive = 1e-10  # relative tolerance of the integrator (absolute: rtol / 100) [1]
 
     @pydantic.field_validator("cases")
     @classmethod

@@ -33,13 +33,13 @@ _PARAMS = ("lambda_s", "lambda_k", "lambda_d", "lambda_str")
 class TorqueLawConfig(Config):
     """Fig. 3.18 / 3.19 setup (speeds in rpm at this edge only)."""
 
-    speed_max_rpm: pydantic.PositiveFloat = 60.0
-    n_speeds: int = pydantic.Field(601, ge=11)
-    speed_unit: Literal["rpm", "rad/s"] = "rpm"
-    zero_rows: Literal["kinetic", "literal"] = "kinetic"
-    bit_radius_m: pydantic.PositiveFloat = PDC_3_875_RADIUS
-    quadrature_speeds: int = pydantic.Field(40, ge=2)
-    fit_raw_tables: bool = True
+    speed_max_rpm: pydantic.PositiveFloat = 60.0  # largest bit speed of the curves
+    n_speeds: int = pydantic.Field(601, ge=11)  # bit speeds of the curves, from 0 to speed_max_rpm
+    speed_unit: Literal["rpm", "rad/s"] = "rpm"  # bit-speed unit the Table 3.3 parameters are read in
+    zero_rows: Literal["kinetic", "literal"] = "kinetic"  # zero rows 0.94, 0.85 kN: kinetic friction or printed zeros
+    bit_radius_m: pydantic.PositiveFloat = PDC_3_875_RADIUS  # bit radius R of Eq. A.1 (3 7/8 in PDC bit)
+    quadrature_speeds: int = pydantic.Field(40, ge=2)  # speeds checking the closed form against quadrature
+    fit_raw_tables: bool = True  # also fit the law to the raw Tables 3.1 and 3.2, one fit per WOB level
 
 
 def _minimum(law, w_max: float) -> tuple[float, float]:
