@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     import matplotlib.figure
     import xarray
 
-__all__ = ["BASES", "Basis", "Quantity", "Scenario", "check_dataset", "git_sha", "provenance"]
+__all__ = ["BASES", "Basis", "Quantity", "Scenario", "Setup", "check_dataset", "git_sha", "provenance", "setup_of"]
 
 
 @runtime_checkable
@@ -196,6 +196,67 @@ def provenance(config: Config, seed: int | None = None) -> dict[str, str | int]:
     if sha is not None:
         attrs["git_sha"] = sha
     return attrs
+
+
+@dataclasses.dataclass(frozen=True)
+class Setup:
+    """The configuration a Dataset was made with, read back for a figure's titles and labels.
+
+    Attributes
+    ----------
+    config : Config
+        The configuration of ``ds.attrs["config"]``.
+    changes : tuple[str, ...]
+        Dotted names of the fields that differ from the nearer thesis setup (the scenario's defaults or
+        its quick configuration); empty when the Dataset was made with one of them.
+    """
+
+    config: Any
+    changes: tuple[str, ...]
+
+    @property
+    def thesis(self) -> bool:
+        """Whether the Dataset was made with a thesis setup (the defaults or the quick configuration)."""
+        return not self.changes
+
+    def title(self, figure: str, what: str = "") -> str:
+        """``"<figure> setup: <what>"`` for a thesis setup, ``"your configuration: <what>"`` otherwise.
+
+        Parameters
+        ----------
+        figure : str
+            The thesis figure the setup reproduces (``"Fig. 4.8"``).
+        what : str, optional
+            What the figure shows, with the numbers taken from the configuration or the Dataset.
+        """
+        head = f"{figure} setup" if self.thesis else "your configuration"
+        return f"{head}: {what}" if what else head
+
+    def figure(self, figure: str) -> str:
+        """``figure`` for a thesis setup (a panel named after the thesis figure), else nothing."""
+        return figure if self.thesis else ""
+
+
+def setup_of(scenario: Scenario, ds: xarray.Dataset) -> Setup:
+    """The configuration of a scenario's Dataset and the fields it changed from the thesis setup.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario whose ``run`` made ``ds``.
+    ds : xarray.Dataset
+        Its Dataset, with the configuration as JSON in ``ds.attrs["config"]`` (:func:`provenance`).
+
+    Returns
+    -------
+    Setup
+        The configuration, and its changes from the defaults or from the quick configuration,
+        whichever are fewer.
+    """
+    config = scenario.Config.model_validate_json(ds.attrs["config"])
+    changes = min((config.changes_from(reference) for reference in (scenario.Config(), scenario.quick_config())),
+                  key=len)
+    return Setup(config, tuple(changes))
 
 
 @functools.cache

@@ -209,11 +209,16 @@ class ControllerComparison:
         fig = Figure(figsize=(11, 6.5))
         axes = fig.subplots(2, 3)
         t = ds["time"].values
+        act = config.actuator
+        limits = "no floor" if act.floor_nm is None else f"{act.floor_nm:g} N m floor"
+        words = {"delay_floor": f"{act.delay_s:g} s delay, {limits}", "floor_only": f"{limits}, no delay"}
         for j, name in enumerate(CONTROLLERS):
             for i, label in enumerate(ACTUATORS):
                 run = ds.sel(run=f"{name} {label}")
                 plots.time_history(axes[i, j], t, run["top_speed"].values, run["bit_speed"].values,
                                    windows=[(config.switch_on_s, math.inf)])
-                axes[i, j].set_title(f"{name}, {ACTUATORS[label]}", fontsize=9)
+                axes[i, j].set_title(f"{name}, {words[label]}", fontsize=9)
+        fig.suptitle(f"controllers on from {config.switch_on_s:g} s, w_d = "
+                     f"{config.sliding_mode.target_speed_rad_s:g} rad/s (shaded: on)", fontsize=10)
         fig.tight_layout()
         return fig

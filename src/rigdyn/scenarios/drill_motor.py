@@ -27,7 +27,7 @@ from rigdyn.drillstring.motor import (LINEAR_PART_S, damping_from_final_speed, d
                                       fit_run_up, half_step, identify_run_up_two_point, motor_torque_from_estimate,
                                       motor_torque_from_pair, rounding_envelope, two_point_bias)
 from rigdyn.drillstring.presets import TABLE_4_1, TABLE_4_2, load_table
-from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.base import Quantity, provenance, setup_of
 from rigdyn.scenarios.registry import register
 
 THESIS_PAIR_TORQUE_NM = (45.29, 47.52, 45.30, 38.33)  # section 4.2.1, Eq. 4.10 on pairs (1,2) ... (7,8)
@@ -142,15 +142,20 @@ class MotorTorquePairs:
         return out
 
     def plot(self, ds: xr.Dataset) -> Figure:
+        setup = setup_of(self, ds)
         fig = Figure(figsize=(5, 3.4))
         ax = fig.subplots()
         x = np.arange(ds.sizes["pair"])
         nominal = ds["motor_torque"].values
         err = np.vstack([nominal - ds["motor_torque_low"].values, ds["motor_torque_high"].values - nominal])
-        ax.errorbar(x, nominal, yerr=err, fmt="o", capsize=4, label="Eq. 4.10, printed table (rounding envelope)")
-        ax.plot(x, ds["thesis_motor_torque"].values, "rx", ms=8, label="thesis")
+        source = f"table {setup.config.table}" if "table" in setup.changes else "printed table"
+        ax.errorbar(x, nominal, yerr=err, fmt="o", capsize=4, label=f"Eq. 4.10, {source} (rounding envelope)")
+        if setup.thesis:
+            ax.plot(x, ds["thesis_motor_torque"].values, "rx", ms=8, label="thesis")
         ax.set_xticks(x, [f"pair {p}" for p in ds["pair"].values])
+        ax.set_xlabel("pair of steady runs (table rows) [1]")
         ax.set_ylabel(r"$T_t$ [N m]")
+        ax.set_title(setup.title("Table 4.1", "motor torque from pairs of steady runs"), fontsize=9)
         ax.legend(fontsize=7, frameon=False)
         fig.tight_layout()
         return fig
@@ -322,17 +327,26 @@ class MotorRunUp:
         return self._config(ds).linear_part_s
 
     def plot(self, ds: xr.Dataset) -> Figure:
-        fig = Figure(figsize=(9, 3.4))
+        setup = setup_of(self, ds)
+        config = setup.config
+        fig = Figure(figsize=(9, 3.8))
         left, right = fig.subplots(1, 2)
         rows = ds["row"].values
-        left.plot(rows, ds["thesis_error"], "rx", ms=8, label="thesis")
+        if setup.thesis:
+            left.plot(rows, ds["thesis_error"], "rx", ms=8, label="thesis")
         left.errorbar(rows, ds["error"], yerr=ds["error_tolerance"], fmt="o", capsize=3, label="Eq. 4.15")
-        left.set(xlabel="row of Table 4.2", ylabel="error [%]")
+        left.set(xlabel="row of the run-up table [1]", ylabel="error of $J_t$ [%]")
+        left.set_title(f"two-point error of $J_t$, $t_l$ = {config.linear_part_s:g} s", fontsize=9)
         left.legend(fontsize=7, frameon=False)
         t = ds["synthetic_time"].values
         right.plot(t, ds["synthetic_speed"], ".", ms=1.5, color="0.5", label="synthetic record")
         est = ds["synthetic_estimates"].values
-        torque = self._config(ds).synthetic_torque_nm
+        torque = config.synthetic_torque_nm
+        right.set_title(f"synthetic run-up: $T_t$ = {torque:g} N m, noise {config.synthetic_noise_rad_s:g} rad/s",
+                        fontsize=9)
+        what = "motor inertia and damping from run-up tests" + (f" (table {config.table})" if "table" in setup.changes
+                                                                else "")
+        fig.suptitle(setup.title("Table 4.2", what), fontsize=10)
         for m, label in enumerate(ds["method"].values):
             right.plot(t, first_order_response(t, torque, est[m, 0], est[m, 2]), lw=1.0, label=label)
         right.set(xlabel="t [s]", ylabel=r"$\dot\theta_t$ [rad/s]")

@@ -26,7 +26,7 @@ from rigdyn.drillstring.models import OneDofParams, fixed_points_2dof
 from rigdyn.drillstring.torque import slip_torque
 from rigdyn.drillstring.presets import INFERRED_J_16_DISKS, OPEN_LOOP_TORQUE
 from rigdyn.identify.calibration import calibrate
-from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.base import Quantity, Setup, provenance, setup_of
 from rigdyn.scenarios.drill_common import (SAVE_STEP_S, FrictionChoice, PlantConfig, table_row, simulate_loop,
                                            simulate_one_dof, window_quantities)
 from rigdyn.scenarios.registry import register
@@ -175,7 +175,8 @@ def _stick_slip_quantities(ds: xr.Dataset, start: float, top_speed: float, axes:
     }
 
 
-def _history_figure(ds: xr.Dataset, start: float, title: str, *, zoom: tuple[float, float] | None = None) -> Figure:
+def _history_figure(ds: xr.Dataset, start: float, title: str, *, zoom: tuple[float, float] | None = None,
+                    setup: Setup | None = None) -> Figure:
     from rigdyn.plots import drillstring as plots
 
     rows = 3 if zoom else 2
@@ -186,13 +187,13 @@ def _history_figure(ds: xr.Dataset, start: float, title: str, *, zoom: tuple[flo
     plots.time_history(axes[0, 0], t, ds["top_speed"].values, ds["bit_speed"].values)
     axes[0, 0].set_title(title, fontsize=9)
     plots.phase_portrait(axes[0, 1], ds["twist"].values[settled], ds["bit_speed"].values[settled])
-    plots.spectrum(axes[1, 0], t[settled], ds["top_speed"].values[settled], label=r"$|\dot\theta_t(f)|$", colour="k")
-    plots.spectrum(axes[1, 1], t[settled], ds["bit_speed"].values[settled], label=r"$|\dot\theta_b(f)|$")
+    plots.spectrum(axes[1, 0], t[settled], ds["top_speed"].values[settled], label=r"$|\dot\theta_t(f)|$ [rad/s]", colour="k")
+    plots.spectrum(axes[1, 1], t[settled], ds["bit_speed"].values[settled], label=r"$|\dot\theta_b(f)|$ [rad/s]")
     if zoom:
         plots.time_history(axes[2, 0], t, ds["top_speed"].values, ds["bit_speed"].values, t_range=zoom)
         plots.torque_history(axes[2, 1], t, ds["bit_torque"].values, label=r"$T_b$", ylabel=r"$T_b$ [N m]")
         axes[2, 1].set_xlim(*zoom)
-        axes[2, 1].set_title("Fig. 4.9: torque on bit", fontsize=9)
+        axes[2, 1].set_title((setup.figure("Fig. 4.9: ") if setup else "") + "torque on bit", fontsize=9)
     fig.tight_layout()
     return fig
 
@@ -227,8 +228,10 @@ class OneDofStickSlip:
         return out
 
     def plot(self, ds: xr.Dataset) -> Figure:
-        config = OneDofConfig.model_validate_json(ds.attrs["config"])
-        return _history_figure(ds, config.window_start_s, "Fig. 4.3(b): 1-DOF model, W_b = 2.19 kN")
+        setup = setup_of(self, ds)
+        config = setup.config
+        wob_kn = config.torque_law(config.wob_n).wob / 1000.0
+        return _history_figure(ds, config.window_start_s, setup.title("Fig. 4.3(b)", f"1-DOF model, W_b = {wob_kn:.4g} kN"))
 
 
 class TwoDofConfig(OpenLoopRunConfig):
@@ -327,9 +330,10 @@ class TwoDofStickSlip:
         return out
 
     def plot(self, ds: xr.Dataset) -> Figure:
-        config = TwoDofConfig.model_validate_json(ds.attrs["config"])
-        return _history_figure(ds, config.window_start_s, "Fig. 4.8(b): 2-DOF model, T_t = 39.57 N m",
-                               zoom=tuple(config.zoom_s))
+        setup = setup_of(self, ds)
+        config = setup.config
+        title = setup.title("Fig. 4.8(b)", f"2-DOF model, T_t = {config.motor_torque_nm:.4g} N m")
+        return _history_figure(ds, config.window_start_s, title, zoom=tuple(config.zoom_s), setup=setup)
 
 
 def _pad(rows) -> np.ndarray:

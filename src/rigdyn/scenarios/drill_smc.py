@@ -32,7 +32,7 @@ from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import MAX_WINDOWS
 from rigdyn.drillstring.presets import FIG_4_21_WINDOWS
 from rigdyn.drillstring.torque import slip_torque
-from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.base import Quantity, Setup, provenance, setup_of
 from rigdyn.scenarios.drill_common import (CASE_2, SAVE_STEP_S, ActuatorConfig, PlantConfig, SlidingModeConfig,
                                            simulate_loop, stack_runs)
 from rigdyn.scenarios.registry import register
@@ -198,10 +198,21 @@ def _limit_cycle_quantities(ds: xr.Dataset, torque_axis: tuple[float, float]) ->
     return out
 
 
-def _plot(ds: xr.Dataset, title: str) -> Figure:
+def _setup_text(config: SlidingModeRunConfig) -> tuple[str, str]:
+    """The controller and the actuator of a run, and when the controller is on, in the config's numbers."""
+    c, a = config.controller, config.actuator
+    law = f"sliding-mode control, w_d = {c.target_speed_rad_s:g} rad/s, lambda = {c.surface_gain_per_s:g} 1/s"
+    limits = ([f"{a.delay_s:g} s motor delay"] if a.delay_s > 0 else []) + \
+        ([f"{a.floor_nm:g} N m floor"] if a.floor_nm is not None else []) + \
+        ([f"{a.ceiling_nm:g} N m ceiling"] if a.ceiling_nm is not None else [])
+    on = ", ".join(f"[{w[0]:g}, {w[1]:g}] s" if w[1] is not None else f"from {w[0]:g} s" for w in config.windows_s)
+    return law, f"{' and '.join(limits) or 'ideal actuator'}; controller on {on}"
+
+
+def _plot(ds: xr.Dataset, setup: Setup, figure: str) -> Figure:
     from rigdyn.plots import drillstring as plots
 
-    config = _config(ds)
+    config = setup.config
     windows = [(on, math.inf if off is None else off) for on, off in config.windows_s]
     runs = list(ds["run"].values)
     fig = Figure(figsize=(10, 6.2))
@@ -209,7 +220,8 @@ def _plot(ds: xr.Dataset, title: str) -> Figure:
     t = ds["time"].values
     run = "as configured"
     plots.time_history(axes[0, 0], t, _series(ds, run, "top_speed"), _series(ds, run, "bit_speed"), windows=windows)
-    axes[0, 0].set_title(title, fontsize=9)
+    law, when = _setup_text(config)
+    fig.suptitle(f"{setup.title(figure, law)}\n{when}", fontsize=9)
     on = np.zeros(t.size, dtype=bool)
     for a, b in windows:
         on |= (t >= a + config.actuator.delay_s) & (t < b + config.actuator.delay_s)
@@ -239,7 +251,7 @@ class _SlidingModeScenario:
         return _run(config)
 
     def plot(self, ds: xr.Dataset) -> Figure:
-        return _plot(ds, self.title)
+        return _plot(ds, setup_of(self, ds), self.title.partition(":")[0])
 
 
 class IdealCase1Config(SlidingModeRunConfig):

@@ -23,7 +23,7 @@ from rigdyn.core.system import Params
 from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import SlidingModeParams
 from rigdyn.drillstring.presets import table_4_3_settings
-from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.base import Quantity, provenance, setup_of
 from rigdyn.scenarios.drill_common import (SAVE_STEP_S, ActuatorConfig, PlantConfig, SlidingModeConfig, simulate_loop,
                                            stack_runs)
 from rigdyn.scenarios.registry import register
@@ -136,24 +136,28 @@ class Table43:
         return out
 
     def plot(self, ds: xr.Dataset) -> Figure:
-        config = Table43Config.model_validate_json(ds.attrs["config"])
+        setup = setup_of(self, ds)
+        config = setup.config
         metrics = self.metrics(ds)
-        fig = Figure(figsize=(10, 3.6))
+        fig = Figure(figsize=(10, 3.9))
         left, right = fig.subplots(1, 2)
         cases = list(ds["case"].values)
         x = np.arange(len(cases))
         left.bar(x - 0.2, [metrics[f"vibration_reduction_case_{c}_percent"].reproduced for c in cases], 0.4,
                  label="model: 1 - A_c/A_un")
-        left.bar(x + 0.2, ds["thesis_reduction"].values, 0.4, label="thesis (experimental)")
+        if setup.thesis:
+            left.bar(x + 0.2, ds["thesis_reduction"].values, 0.4, label="thesis (experimental)")
         left.set_xticks(x, cases)
-        left.set(xlabel="case", ylabel="vibration reduction [%]")
+        left.set(xlabel="sliding-mode setting (case) [1]", ylabel="vibration reduction [%]")
         left.legend(fontsize=7, frameon=False)
         t = ds["time"].values
         for run in ds["run"].values:
             right.plot(ds["twist"].sel(run=run).values[t >= t[-1] - config.measure_last_s],
                        ds["bit_speed"].sel(run=run).values[t >= t[-1] - config.measure_last_s], lw=0.6, label=run)
         right.set(xlabel=r"$\theta_t - \theta_b$ [rad]", ylabel=r"$\dot\theta_b$ [rad/s]")
-        right.set_title("last 20 s of each run (cf. Fig. 4.22)", fontsize=9)
+        right.set_title(f"last {config.measure_last_s:g} s of each run" + setup.figure(" (cf. Fig. 4.22)"), fontsize=9)
         right.legend(fontsize=6, frameon=False)
+        fig.suptitle(setup.title("Table 4.3", "vibration reduction 1 - A_c/A_un of the sliding-mode settings"),
+                     fontsize=10)
         fig.tight_layout()
         return fig
