@@ -79,19 +79,19 @@ class RotorConfig(Config):
         Static offset (eps_x, eps_y) of the rotor centre from the ring centre [m], inside the clearance.
     """
 
-    rotor_mass_kg: Positive = _T52.M
-    rotor_stiffness_n_per_m: Positive = _T52.k_r
-    rotor_damping_x_ns_per_m: NonNegative = _T52.c_rx
-    rotor_damping_y_ns_per_m: NonNegative = _T52.c_ry
-    ring_stiffness_x_n_per_m: Positive = _T52.k_sx
-    ring_stiffness_y_n_per_m: Positive = _T52.k_sy
-    ring_damping_x_ns_per_m: NonNegative = _T52.c_sx
-    ring_damping_y_ns_per_m: NonNegative = _T52.c_sy
-    imbalance_mass_kg: NonNegative = _T52.m
-    imbalance_radius_m: NonNegative = _T52.rho
-    clearance_m: Positive = _T52.gamma
-    offset_x_m: float = _T52.eps_x
-    offset_y_m: float = _T52.eps_y
+    rotor_mass_kg: Positive = _T52.M  # rotor mass M, Table 5.2
+    rotor_stiffness_n_per_m: Positive = _T52.k_r  # rotor support stiffness k_r, both directions
+    rotor_damping_x_ns_per_m: NonNegative = _T52.c_rx  # rotor viscous damping c_rx
+    rotor_damping_y_ns_per_m: NonNegative = _T52.c_ry  # rotor viscous damping c_ry
+    ring_stiffness_x_n_per_m: Positive = _T52.k_sx  # snubber ring support stiffness k_sx
+    ring_stiffness_y_n_per_m: Positive = _T52.k_sy  # snubber ring support stiffness k_sy
+    ring_damping_x_ns_per_m: NonNegative = _T52.c_sx  # snubber ring support damping c_sx
+    ring_damping_y_ns_per_m: NonNegative = _T52.c_sy  # snubber ring support damping c_sy
+    imbalance_mass_kg: NonNegative = _T52.m  # unbalance mass m
+    imbalance_radius_m: NonNegative = _T52.rho  # distance rho of the unbalance mass from the rotor centre
+    clearance_m: Positive = _T52.gamma  # radial clearance gamma between rotor and snubber ring
+    offset_x_m: float = _T52.eps_x  # static offset eps_x of the rotor centre from the ring centre
+    offset_y_m: float = _T52.eps_y  # static offset eps_y of the rotor centre from the ring centre
 
     @pydantic.model_validator(mode="after")
     def _offset_inside(self):
@@ -130,10 +130,10 @@ class RotorScenarioConfig(Config):
         Exclusive with ``rotor.imbalance_mass_kg`` and ``rotor.imbalance_radius_m`` other than Table 5.2's.
     """
 
-    rotor: RotorConfig = RotorConfig()
-    phi0: float = 0.0
-    separation_rule: Literal["free", "contact"] = "free"
-    experiment: ExperimentName | None = None
+    rotor: RotorConfig = RotorConfig()  # the rig (Table 5.2 unless set)
+    phi0: float = 0.0  # unbalance phase at t = 0, not given in the thesis [rad]
+    separation_rule: Literal["free", "contact"] = "free"  # leaving the ring: "free" at once, "contact" while consistent
+    experiment: ExperimentName | None = None  # Table 5.1 condition whose added mass is the imbalance mass
 
     @pydantic.model_validator(mode="after")
     def _rotor_rules(self):

@@ -44,24 +44,24 @@ UPWARD_SEQUENCE = ("no impact", "period-3 impacting", "period-2 impacting", "per
 class SweepSettings(Config):
     """Integration, sampling and classification of each sweep step (thesis section 5.6 defaults)."""
 
-    transient_periods: int = pydantic.Field(300, ge=0)
-    sampling_periods: int = pydantic.Field(100, ge=2)
-    max_period: int = pydantic.Field(24, ge=1)
-    rtol: float = pydantic.Field(1e-8, gt=0, lt=1)
-    atol: float = pydantic.Field(1e-10, gt=0)
-    max_step: float | None = pydantic.Field(None, gt=0)
-    event_tol: float = pydantic.Field(1e-12, gt=0)
-    classify_atol: float = pydantic.Field(1e-6, gt=0)
+    transient_periods: int = pydantic.Field(300, ge=0)  # forcing periods integrated before sampling
+    sampling_periods: int = pydantic.Field(100, ge=2)  # forcing periods sampled, one stroboscopic sample each
+    max_period: int = pydantic.Field(24, ge=1)  # largest period looked for [forcing periods]
+    rtol: float = pydantic.Field(1e-8, gt=0, lt=1)  # relative tolerance of the integrator [1]
+    atol: float = pydantic.Field(1e-10, gt=0)  # absolute tolerance of the integrator, in each state's unit (m, m/s, s)
+    max_step: float | None = pydantic.Field(None, gt=0)  # largest integration step [s] ("none": no bound)
+    event_tol: float = pydantic.Field(1e-12, gt=0)  # tolerance of the located event times [s]
+    classify_atol: float = pydantic.Field(1e-6, gt=0)  # periodicity tolerance, states in gamma, gamma 80 rad/s [1]
     points_per_period: int = pydantic.Field(256, ge=1)  # dense grid for the peak force: ~20 points per contact
-    lyapunov_periods: int = pydantic.Field(100, ge=0)
-    lyapunov_threshold: float = pydantic.Field(0.01, gt=0)
+    lyapunov_periods: int = pydantic.Field(100, ge=0)  # map iterates for the Lyapunov exponent (0: off)
+    lyapunov_threshold: float = pydantic.Field(0.01, gt=0)  # exponent per iterate: quasi-periodic below, chaotic above
     # Early end of the transient of a step that has settled on a cycle (SweepOptions.settle_atol; None:
     # never). 1e-8 in the classified units (gamma, gamma 80 rad/s) is 1 % of classify_atol and still
     # above the integration's noise floor on a settled orbit (~1e-10 at rtol 1e-8, atol 1e-10).
-    settle_atol: float | None = pydantic.Field(1e-8, gt=0)
+    settle_atol: float | None = pydantic.Field(1e-8, gt=0)  # tolerance for ending a settled transient early [1]
     # Lyapunov exponents from the two-copy System of rigdyn.rotor.twin (one compiled call per step, at the
     # sweep's tolerances) instead of two solves per iterate at rtol 1e-11 ("benettin").
-    lyapunov_method: Literal["twin", "benettin"] = "twin"
+    lyapunov_method: Literal["twin", "benettin"] = "twin"  # Lyapunov exponent estimator: two-copy system, or Benettin
 
     @pydantic.model_validator(mode="after")
     def _enough_samples(self):
@@ -248,10 +248,11 @@ class Table53Config(RotorScenarioConfig):
     ends are also compared with the experimental column of Table 5.3.
     """
 
-    segments: tuple[tuple[float, float, float], ...] = ((70.0, 80.0, 0.05), (80.0, 87.0, 0.01), (87.0, 90.0, 0.05))
+    segments: tuple[tuple[float, float, float], ...] = (
+        (70.0, 80.0, 0.05), (80.0, 87.0, 0.01), (87.0, 90.0, 0.05))  # spin speeds: [start, stop, step] segments [rad/s]
     sweep: SweepSettings = SweepSettings()
-    n_ranges: int = pydantic.Field(1, ge=1)
-    lead_in: int = pydantic.Field(10, ge=0)
+    n_ranges: int = pydantic.Field(1, ge=1)  # consecutive ranges the sweep is split into, run in parallel
+    lead_in: int = pydantic.Field(10, ge=0)  # sweep steps before its first speed at which each later range starts
 
     @pydantic.field_validator("segments")
     @classmethod
@@ -445,15 +446,16 @@ class Table53:
 class Fig514Config(RotorScenarioConfig):
     """Thesis Fig. 5.14 (model side): upward bifurcation diagram and four panels of orbits, of the rig in ``rotor``."""
 
-    omega_min: float = pydantic.Field(79.0, gt=0)
-    omega_max: float = pydantic.Field(86.0, gt=0)
-    omega_step: float = pydantic.Field(0.02, gt=0)
-    panel_omegas: tuple[pydantic.PositiveFloat, ...] = pydantic.Field((75.51, 82.13, 83.73, 85.10), min_length=1)
-    panel_periods: int = pydantic.Field(6, ge=1)
-    panel_points_per_period: int = pydantic.Field(200, ge=8)
+    omega_min: float = pydantic.Field(79.0, gt=0)  # lowest spin speed of the upward sweep [rad/s]
+    omega_max: float = pydantic.Field(86.0, gt=0)  # highest spin speed of the sweep [rad/s]
+    omega_step: float = pydantic.Field(0.02, gt=0)  # spin-speed step of the sweep [rad/s]
+    panel_omegas: tuple[pydantic.PositiveFloat, ...] = pydantic.Field(
+        (75.51, 82.13, 83.73, 85.10), min_length=1)  # spin speeds of the orbit panels, as the thesis' [rad/s]
+    panel_periods: int = pydantic.Field(6, ge=1)  # forcing periods drawn in each panel
+    panel_points_per_period: int = pydantic.Field(200, ge=8)  # points per forcing period in the panels
     sweep: SweepSettings = SweepSettings()
-    n_ranges: int = pydantic.Field(2, ge=1)
-    lead_in: int = pydantic.Field(10, ge=0)
+    n_ranges: int = pydantic.Field(2, ge=1)  # consecutive ranges the sweep is split into, run in parallel
+    lead_in: int = pydantic.Field(10, ge=0)  # sweep steps before its first speed at which each later range starts
 
     def model_parameters(self) -> dict[str, Params]:
         """The parameter sets the run uses: the rig at the sweep's first speed."""

@@ -33,16 +33,17 @@ THESIS_DIGIT = 0.005
 class LinearCheckConfig(RotorScenarioConfig):
     """Speeds [rad/s] below grazing to compare with the closed form, and the sweep around grazing (rig: ``rotor``)."""
 
-    omegas: tuple[pydantic.PositiveFloat, ...] = pydantic.Field((40.0, 60.0, 70.0, 75.51, 80.0, 81.0), min_length=1)
-    periods: int = pydantic.Field(50, ge=1)
-    points_per_period: int = pydantic.Field(64, ge=4)
-    rtol: float = pydantic.Field(1e-11, gt=0, lt=1)
-    atol: float = pydantic.Field(1e-15, gt=0)
+    omegas: tuple[pydantic.PositiveFloat, ...] = pydantic.Field(
+        (40.0, 60.0, 70.0, 75.51, 80.0, 81.0), min_length=1)  # spin speeds compared with the closed form [rad/s]
+    periods: int = pydantic.Field(50, ge=1)  # forcing periods integrated at each check speed
+    points_per_period: int = pydantic.Field(64, ge=4)  # saved points per forcing period of the check runs
+    rtol: float = pydantic.Field(1e-11, gt=0, lt=1)  # relative tolerance of the check runs [1]
+    atol: float = pydantic.Field(1e-15, gt=0)  # absolute tolerance of the check runs, in each state's unit (m, m/s, s)
     grazing_window: tuple[float, float] = (-0.2, 0.05)  # sweep from/to around the predicted grazing [rad/s]
-    sweep_step: float = pydantic.Field(0.01, gt=0)
+    sweep_step: float = pydantic.Field(0.01, gt=0)  # spin-speed step of the sweep through grazing [rad/s]
     sweep: SweepSettings = SweepSettings(lyapunov_periods=0)
-    n_ranges: int = pydantic.Field(1, ge=1)  # the sweep engine refuses 0 ranges, a negative lead-in
-    lead_in: int = pydantic.Field(0, ge=0)
+    n_ranges: int = pydantic.Field(1, ge=1)  # ranges the sweep is split into; the engine refuses 0, a negative lead-in
+    lead_in: int = pydantic.Field(0, ge=0)  # sweep steps before its first speed at which each later range starts
 
     @pydantic.field_validator("grazing_window")
     @classmethod
