@@ -27,7 +27,7 @@ from rigdyn.core.system import Params
 from rigdyn.rotor import contact_observables, jeffcott_rotor, linear_steady_state, table_5_3_windows
 from rigdyn.rotor.model import SEPARATION_RULES
 from rigdyn.rotor.twin import ROTOR_TWIN
-from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.base import Quantity, provenance, setup_of
 from rigdyn.scenarios.rotor_common import EXPERIMENTS, RULES, RotorScenarioConfig, grazing_speed, rig_differences
 from rigdyn.scenarios.registry import register
 
@@ -409,23 +409,26 @@ class Table53:
         return out
 
     def plot(self, ds: xr.Dataset) -> matplotlib.figure.Figure:
+        setup = setup_of(self, ds)
         fig = matplotlib.figure.Figure(figsize=(11, 8), layout="constrained")
         axes = fig.subplots(3, 1, sharex=True, height_ratios=(3, 3, 1.4))
         thesis = table_5_3_windows()
         spans = [(w["numerical_from"], w["numerical_to"]) for k, w in thesis.items() if k != "no impact"]
+        grey = " (grey: thesis Table 5.3 impacting windows)" if setup.thesis else ""
         for ax, name in zip(axes[:2], ("up", "down")):
             if name not in ds["sweep"].values:
                 continue
             sub = ds.sel(sweep=name)
-            rplot.mark_windows(ax, spans)
+            if setup.thesis:
+                rplot.mark_windows(ax, spans)
             rplot.bifurcation_diagram(ax, ds["omega"].values, sub["x_r_sample"].values, kind=sub["kind"].values,
-                                      title=f"{name}ward sweep, finest part (grey: thesis Table 5.3 impacting windows)")
-            ax.set_xlabel("")
+                                      title=f"{name}ward sweep, finest part{grey}")
+        fig.suptitle(setup.title("Table 5.3", "rotor response windows along the spin-speed sweep"), fontsize=10)
         for name, style in (("up", "-"), ("down", "--")):
             if name in ds["sweep"].values:
                 axes[2].plot(ds["omega"], ds["lyapunov"].sel(sweep=name), style, lw=0.8, marker=".", ms=2, label=name)
         axes[2].axhline(0.0, color="0.5", lw=0.5)
-        axes[2].set_ylabel(r"$\lambda$ per period")
+        axes[2].set_ylabel(r"$\lambda$ per forcing period [1]")
         axes[2].set_xlabel(r"$\omega$ [rad/s]")
         axes[2].legend(fontsize=7, frameon=False)
         # the windows lie where the sweep is finest: show that range
@@ -560,7 +563,8 @@ class Fig514:
         grid_ = fig.add_gridspec(3, n, height_ratios=(1.3, 1.2, 0.8))
         ax = fig.add_subplot(grid_[0, :])
         rplot.bifurcation_diagram(ax, ds["omega"].values, ds["x_r_sample"].sel(sweep="up").values,
-                                  title="upward sweep: stroboscopic samples of x_r (Fig. 5.14, model)")
+                                  title=setup_of(self, ds).title("Fig. 5.14 (model)",
+                                                                 "upward sweep, stroboscopic samples of x_r"))
         gamma = float(ds["gamma"])
         for i, w in enumerate(ds["panel"].values):
             label = response_label(int(ds["panel_kind"].values[i]), int(ds["panel_period"].values[i]))

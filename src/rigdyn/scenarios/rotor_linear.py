@@ -164,8 +164,10 @@ class RotorLinearCheck:
         a.semilogy(ds["check_omega"], ds["max_relative_error"], "o-")
         a.axhline(RELATIVE_ERROR_CLAIM, color="tab:red", ls="--", lw=0.8)
         a.set_xlabel(r"$\omega$ [rad/s]")
-        a.set_ylabel("max relative error vs closed form")
+        a.set_ylabel("max relative error vs closed form [1]")
+        a.set_title("without contact: the closed-form unbalance response", fontsize=9)
         rplot.bifurcation_diagram(b, ds["omega"].values, ds["x_r_sample"].sel(sweep="up").values,
-                                  kind=ds["kind"].sel(sweep="up").values, title="sweep through grazing")
+                                  kind=ds["kind"].sel(sweep="up").values,
+                                  title=f"sweep through grazing at {float(ds['grazing_frequency']):.2f} rad/s (dashed)")
         b.axvline(float(ds["grazing_frequency"]), color="tab:red", ls="--", lw=0.8)
         return fig
