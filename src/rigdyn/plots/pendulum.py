@@ -50,6 +50,7 @@ def time_history(ax_theta, ax_u, t, theta, t_u, u, *, title: str | None = None, 
         shown = np.where(np.abs(np.diff(shown, prepend=shown[:1])) > np.pi, np.nan, shown)
     ax_theta.plot(t, shown, color="tab:red", lw=0.6)
     ax_theta.set_ylabel(r"$\theta$ [rad]")
+    ax_theta.set_xlabel("t [s]")
     ax_u.plot(t_u, u, color="tab:blue", lw=0.6)
     ax_u.set_ylabel("u [1]")
     ax_u.set_xlabel("t [s]")

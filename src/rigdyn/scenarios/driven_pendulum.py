@@ -29,18 +29,18 @@ PositiveFloat = pydantic.PositiveFloat
 class DrivenPendulumConfig(Config):
     """Configuration of the driven-pendulum example (SI units)."""
 
-    members: int = pydantic.Field(100, ge=1, le=1_000_000)
+    members: int = pydantic.Field(100, ge=1, le=1_000_000)  # ensemble members, each from a random initial state
     # the default drive is chaotic: any two correct integrators drift apart over long runs, so the
     # comparison uses a short horizon
-    duration_s: PositiveFloat = 20.0
-    step_s: PositiveFloat = 1e-3
-    damping_per_s: float = pydantic.Field(0.2, ge=0.0)
-    stiffness_per_s2: PositiveFloat = 1.0
-    drive_amplitude_rad_s2: float = pydantic.Field(1.2, ge=0.0)
-    drive_frequency_rad_s: PositiveFloat = 2.0 / 3.0
-    linear_drive_amplitude_rad_s2: PositiveFloat = 1e-4
-    rtol: PositiveFloat = 1e-11
-    seed: int = 0
+    duration_s: PositiveFloat = 20.0  # simulated time of each member
+    step_s: PositiveFloat = 1e-3  # fixed step of the ensemble engine
+    damping_per_s: float = pydantic.Field(0.2, ge=0.0)  # viscous damping per unit inertia c
+    stiffness_per_s2: PositiveFloat = 1.0  # g / l [1/s^2]
+    drive_amplitude_rad_s2: float = pydantic.Field(1.2, ge=0.0)  # forcing amplitude a
+    drive_frequency_rad_s: PositiveFloat = 2.0 / 3.0  # forcing angular frequency w
+    linear_drive_amplitude_rad_s2: PositiveFloat = 1e-4  # small forcing amplitude of the linear-response check
+    rtol: PositiveFloat = 1e-11  # relative tolerance of the reference runs (absolute: rtol / 10) [1]
+    seed: int = 0  # seed of the members' initial states
 
     @pydantic.model_validator(mode="after")
     def _step_fits(self):
@@ -115,7 +115,8 @@ class DrivenPendulum:
         left.plot(ds["theta_event_accurate"], ds["theta_final"], ".")
         left.set(xlabel="final angle, DP5(4) [rad]", ylabel="final angle, RK4 ensemble [rad]")
         right.plot(ds["time_small"], ds["theta_small"])
-        right.set(xlabel="time [s]", ylabel="angle [rad]", title="small drive: steady response")
+        right.set(xlabel="time [s]", ylabel="angle [rad]",
+                  title=f"small drive ({float(ds.attrs['linear_drive_amplitude']):g}): steady response")
         fig.tight_layout()
         return fig
 

@@ -20,7 +20,7 @@ from rigdyn.core.system import Params
 from rigdyn.pendulum.control import SAMPLE_PERIOD
 from rigdyn.pendulum.model import RIG_LENGTH
 from rigdyn.scenarios._pendulum_trials import whole_steps
-from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.base import Quantity, provenance, setup_of
 from rigdyn.scenarios.pendulum_fig6_9_tdf_maintenance import MaintenanceConfig, Ramp, maintenance_dataset, plot_cases
 from rigdyn.scenarios.registry import register
 
@@ -30,20 +30,22 @@ class NoiseConfig(Config):
     controller's ``motor_limit`` and zero-order hold ``hold_s`` [s])."""
 
     length_m: pydantic.PositiveFloat = RIG_LENGTH  # pendulum length l [m]
-    gamma: pydantic.NonNegativeFloat = 0.03
-    motor_limit: pydantic.PositiveFloat = 0.3
+    gamma: pydantic.NonNegativeFloat = 0.03  # nondimensional damping gamma = c / (m w_n) [1]
+    motor_limit: pydantic.PositiveFloat = 0.3  # largest |u|, u = motor torque / m g l [1]
     hold_s: pydantic.PositiveFloat = SAMPLE_PERIOD  # the controller's zero-order hold [s] (1 ms on the rig)
-    tdf_gain: pydantic.NonNegativeFloat = 0.1
-    amplitude_m: pydantic.PositiveFloat = 0.01
-    high_frequency_hz: pydantic.PositiveFloat = 2.2
-    low_frequency_hz: pydantic.PositiveFloat = 1.4
-    ramp: Ramp = Ramp(name="noise", hold_s=5.0, down_s=8.0, up_s=8.0, end_hold_s=5.0)
+    tdf_gain: pydantic.NonNegativeFloat = 0.1  # gain k of the TDF controller, Eq. 6.10 [1]
+    amplitude_m: pydantic.PositiveFloat = 0.01  # shaker displacement amplitude A
+    high_frequency_hz: pydantic.PositiveFloat = 2.2  # forcing frequency at the start and end of the schedule
+    low_frequency_hz: pydantic.PositiveFloat = 1.4  # lowest forcing frequency of the schedule
+    ramp: Ramp = Ramp(name="noise", hold_s=5.0, down_s=8.0, up_s=8.0, end_hold_s=5.0)  # the frequency schedule
     noise_fraction: pydantic.NonNegativeFloat = 0.1  # half-width / motor limit
-    noise_on: tuple[Literal["control", "excitation"], ...] = pydantic.Field(("control", "excitation"), min_length=1)
-    controllers: tuple[Literal["none", "tdf"], ...] = pydantic.Field(("none", "tdf"), min_length=1)
-    realisations: int = pydantic.Field(10, ge=1, le=10_000)
-    save_interval_s: pydantic.PositiveFloat = 0.01
-    seed: int = pydantic.Field(20240610, ge=0)
+    noise_on: tuple[Literal["control", "excitation"], ...] = pydantic.Field(
+        ("control", "excitation"), min_length=1)  # where the noise acts: on the control u, or on the excitation
+    controllers: tuple[Literal["none", "tdf"], ...] = pydantic.Field(
+        ("none", "tdf"), min_length=1)  # the controllers run
+    realisations: int = pydantic.Field(10, ge=1, le=10_000)  # noise realisations per controller and noise place
+    save_interval_s: pydantic.PositiveFloat = 0.01  # sampling of the stored histories, a multiple of the 1 ms step
+    seed: int = pydantic.Field(20240610, ge=0)  # seed of the noise (+1 for the excitation noise)
 
     @pydantic.field_validator("noise_on", "controllers")
     @classmethod
@@ -117,4 +119,9 @@ class TdfNoise:
 
     def plot(self, ds: xr.Dataset) -> Figure:
         cases = [(f"noise on the {w}", ds.sel(noise_on=w)) for w in ds["noise_on"].values]
-        return plot_cases(cases, "Fig. 6.10: rotation with 10 % noise (realisation 0; uncontrolled vs TDF)")
+        setup = setup_of(self, ds)
+        c = setup.config
+        ramp = f"{c.high_frequency_hz:g} -> {c.low_frequency_hz:g} -> {c.high_frequency_hz:g} Hz"
+        return plot_cases(cases, setup.title("Fig. 6.10", f"rotation with {100 * c.noise_fraction:g} % noise, {ramp}, "
+                                             f"A = {100 * c.amplitude_m:g} cm (realisation 0; "
+                                             f"{' vs '.join('uncontrolled' if c == 'none' else str(c) for c in ds['controller'].values)})"))

@@ -29,7 +29,7 @@ from rigdyn.core.system import Params
 from rigdyn.pendulum.model import RIG_LENGTH, PendulumParams, harmonic_forcing
 from rigdyn.pendulum.orbits import continue_in_p, find_rotating_orbit
 from rigdyn.plots import pendulum as plots
-from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.base import Quantity, provenance, setup_of
 from rigdyn.scenarios.registry import register
 
 SPEC_THRESHOLD = 0.042  # "a stable period-1 rotation exists only for p above about 0.042" (spec)
@@ -38,20 +38,21 @@ SPEC_THRESHOLD = 0.042  # "a stable period-1 rotation exists only for p above ab
 class BasinsConfig(Config):
     """Fig. 6.3 setup (nondimensional p, w, gamma as in Eq. 6.3; velocities in units of w_n)."""
 
-    gamma: pydantic.NonNegativeFloat = 0.01
-    w: pydantic.PositiveFloat = 2.0
+    gamma: pydantic.NonNegativeFloat = 0.01  # nondimensional damping gamma = c / (m w_n) [1]
+    w: pydantic.PositiveFloat = 2.0  # forcing frequency w = Omega / w_n [1]
     length_m: pydantic.PositiveFloat = RIG_LENGTH  # pendulum length l [m]; the nondimensional basins do not move
-    p_values: tuple[pydantic.PositiveFloat, ...] = pydantic.Field((0.005, 0.02, 0.08, 0.2), min_length=1)
+    p_values: tuple[pydantic.PositiveFloat, ...] = pydantic.Field(
+        (0.005, 0.02, 0.08, 0.2), min_length=1)  # forcing amplitudes p of the basins [1]
     printed_p: tuple[pydantic.PositiveFloat, ...] = (0.005, 0.02)  # the values printed with Fig. 6.3
-    n_theta: int = pydantic.Field(80, ge=2, le=5000)
-    n_velocity: int = pydantic.Field(80, ge=2, le=5000)
+    n_theta: int = pydantic.Field(80, ge=2, le=5000)  # grid cells in theta
+    n_velocity: int = pydantic.Field(80, ge=2, le=5000)  # grid cells in theta'
     velocity_max: pydantic.PositiveFloat = 3.0  # grid spans theta' in [-max, max] [1]
     periods: int = pydantic.Field(150, ge=8)  # forcing periods per run
     steps_per_period: int = pydantic.Field(100, ge=10)  # RK4 steps per forcing period
     record: int = pydantic.Field(16, ge=4)  # last periods handed to the classifier
     extend: int = pydantic.Field(2, ge=0, le=20)  # extra runs of the same length for unsettled points
     rest_amplitude: pydantic.PositiveFloat = 0.1  # [rad]
-    continuation_from_p: pydantic.PositiveFloat = 0.2
+    continuation_from_p: pydantic.PositiveFloat = 0.2  # p at which the rotating orbit is found, then continued [1]
     continuation_step: pydantic.PositiveFloat = 0.05  # arclength step in (theta, theta', p)
 
     @pydantic.field_validator("p_values")
@@ -224,7 +225,7 @@ class PendulumBasins:
         for ax in axes[n:]:
             ax.set_axis_off()
         plots.basin_legend(fig, MOTION_NAMES)
-        fig.suptitle(f"Fig. 6.3: basins of attraction; period-1 rotation only for p > "
-                     f"{float(ds['rotation_threshold_p']):.4f} (fold)", fontsize=10)
+        fig.suptitle(setup_of(self, ds).title("Fig. 6.3", f"basins of attraction; period-1 rotation only for p > "
+                                              f"{float(ds['rotation_threshold_p']):.4f} (fold)"), fontsize=10)
         fig.tight_layout(rect=(0, 0.05, 1, 1))
         return fig

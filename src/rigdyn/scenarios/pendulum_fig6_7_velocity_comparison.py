@@ -15,7 +15,7 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.scenarios.base import Quantity
+from rigdyn.scenarios.base import Quantity, setup_of
 from rigdyn.scenarios._pendulum_trials import (ControllerName, InitiationConfig, initiation_metrics,
                                                   plot_examples, run_initiation, success_name)
 from rigdyn.scenarios.registry import register
@@ -74,4 +74,4 @@ class VelocityComparisonInitiation:
         return out
 
     def plot(self, ds: xr.Dataset) -> Figure:
-        return plot_examples(ds, "Fig. 6.7: velocity-comparison initiation (trial 0 of each case)")
+        return plot_examples(ds, setup_of(self, ds).title("Fig. 6.7", "velocity-comparison initiation (trial 0 of each case)"))

@@ -13,7 +13,7 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.scenarios.base import Quantity
+from rigdyn.scenarios.base import Quantity, setup_of
 from rigdyn.scenarios._pendulum_trials import (ControllerName, InitiationConfig, initiation_metrics,
                                                   plot_examples, run_initiation)
 from rigdyn.scenarios.registry import register
@@ -53,4 +53,4 @@ class TdfInitiation:
         return out
 
     def plot(self, ds: xr.Dataset) -> Figure:
-        return plot_examples(ds, "Fig. 6.8: TDF initiation (trial 0 of each case)")
+        return plot_examples(ds, setup_of(self, ds).title("Fig. 6.8", "TDF initiation (trial 0 of each case)"))

@@ -25,7 +25,7 @@ from rigdyn.pendulum.model import FORCING, OMEGA, RIG_LENGTH, THETA, HarmonicFor
 from rigdyn.pendulum.orbits import find_rotating_orbit
 from rigdyn.pendulum.trials import kept_rotation, mean_abs_u, motor_command, run_trials
 from rigdyn.scenarios._pendulum_trials import whole_steps
-from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.base import Quantity, provenance, setup_of
 from rigdyn.scenarios.registry import register
 
 __all__ = ["MaintenanceConfig", "Ramp", "TdfMaintenance", "maintenance_dataset", "plot_cases"]
@@ -34,11 +34,11 @@ __all__ = ["MaintenanceConfig", "Ramp", "TdfMaintenance", "maintenance_dataset",
 class Ramp(Config):
     """One frequency schedule: hold, ramp down, ramp up, hold [s]."""
 
-    name: str
-    hold_s: pydantic.NonNegativeFloat = 15.0
-    down_s: pydantic.PositiveFloat = 22.5
-    up_s: pydantic.PositiveFloat = 22.5
-    end_hold_s: pydantic.NonNegativeFloat = 5.0
+    name: str  # name of the schedule
+    hold_s: pydantic.NonNegativeFloat = 15.0  # hold at the high frequency before the ramp down
+    down_s: pydantic.PositiveFloat = 22.5  # linear ramp from the high to the low frequency
+    up_s: pydantic.PositiveFloat = 22.5  # linear ramp back to the high frequency
+    end_hold_s: pydantic.NonNegativeFloat = 5.0  # final hold at the high frequency, where the end effort is measured
 
     @property
     def duration(self) -> float:
@@ -50,22 +50,24 @@ class MaintenanceConfig(Config):
     [s], gain, lag, noise) and the forcing schedules."""
 
     length_m: pydantic.PositiveFloat = RIG_LENGTH  # pendulum length l [m], thesis section 6.2
-    gamma: pydantic.NonNegativeFloat = 0.03
-    motor_limit: pydantic.PositiveFloat = 0.3
+    gamma: pydantic.NonNegativeFloat = 0.03  # nondimensional damping gamma = c / (m w_n) [1]
+    motor_limit: pydantic.PositiveFloat = 0.3  # largest |u|, u = motor torque / m g l [1]
     hold_s: pydantic.PositiveFloat = SAMPLE_PERIOD  # the controller's zero-order hold [s] (1 ms on the rig)
-    tdf_gain: pydantic.NonNegativeFloat = 0.1
-    tdf_lag: Literal["current", "fixed"] = "current"
-    fixed_lag_s: pydantic.PositiveFloat = 0.4
-    high_frequency_hz: pydantic.PositiveFloat = 2.5
-    low_frequency_hz: pydantic.PositiveFloat = 1.4
-    amplitudes_m: tuple[pydantic.PositiveFloat, ...] = pydantic.Field((0.01, 0.015), min_length=1)
+    tdf_gain: pydantic.NonNegativeFloat = 0.1  # gain k of the TDF controller, Eq. 6.10 [1]
+    tdf_lag: Literal["current", "fixed"] = "current"  # TDF delay Gamma: the current forcing period, or fixed_lag_s
+    fixed_lag_s: pydantic.PositiveFloat = 0.4  # TDF delay when tdf_lag = "fixed"
+    high_frequency_hz: pydantic.PositiveFloat = 2.5  # forcing frequency at the start and end of each schedule
+    low_frequency_hz: pydantic.PositiveFloat = 1.4  # lowest forcing frequency of each schedule
+    amplitudes_m: tuple[pydantic.PositiveFloat, ...] = pydantic.Field(
+        (0.01, 0.015), min_length=1)  # shaker displacement amplitudes A
     ramps: tuple[Ramp, ...] = pydantic.Field((Ramp(name="slow"), Ramp(name="fast", down_s=5.0, up_s=5.0)),
                                              min_length=1)
-    controllers: tuple[Literal["none", "tdf", "tdf_literal"], ...] = pydantic.Field(("none", "tdf"), min_length=1)
+    controllers: tuple[Literal["none", "tdf", "tdf_literal"], ...] = pydantic.Field(
+        ("none", "tdf"), min_length=1)  # the controllers run on every case
     control_noise: pydantic.NonNegativeFloat = 0.0  # half-width of uniform noise on u [1]
     excitation_noise: pydantic.NonNegativeFloat = 0.0  # half-width of uniform noise on Y_tt / g [1]
     realisations: int = pydantic.Field(1, ge=1, le=10_000)  # noise realisations per case
-    save_interval_s: pydantic.PositiveFloat = 0.01
+    save_interval_s: pydantic.PositiveFloat = 0.01  # sampling of the stored histories, a multiple of the 1 ms step
     seed: int = pydantic.Field(20240609, ge=0)  # case (amplitude a, ramp b) runs with seed + 1000 (a n_ramps + b)
 
     @pydantic.field_validator("amplitudes_m", "controllers")
@@ -202,6 +204,8 @@ def plot_cases(cases: list[tuple[str, xr.Dataset]], title: str) -> Figure:
         axes[1, j].legend(fontsize=7)
         axes[0, j].set_ylabel("Y'' [m/s^2]")
         axes[1, j].set_ylabel(r"$\theta$ [rad] (unwrapped)")
+        for ax in axes[:2, j]:
+            ax.set_xlabel("t [s]")
         axes[2, j].set_ylabel("u [1]")
         axes[2, j].set_xlabel("t [s]")
     fig.suptitle(title, fontsize=10)
@@ -264,4 +268,8 @@ class TdfMaintenance:
     def plot(self, ds: xr.Dataset) -> Figure:
         cases = [(f"A = {100 * float(a):g} cm, {r} ramp", ds.sel(amplitude=a, ramp=r))
                  for a in ds["amplitude"].values for r in ds["ramp"].values]
-        return plot_cases(cases, "Fig. 6.9: rotation under the frequency ramp (uncontrolled vs TDF)")
+        setup = setup_of(self, ds)
+        c = setup.config
+        ramp = f"{c.high_frequency_hz:g} -> {c.low_frequency_hz:g} -> {c.high_frequency_hz:g} Hz"
+        return plot_cases(cases, setup.title("Fig. 6.9", f"rotation under the frequency ramp {ramp} "
+                                             f"({' vs '.join('uncontrolled' if c == 'none' else str(c) for c in ds['controller'].values)})"))
