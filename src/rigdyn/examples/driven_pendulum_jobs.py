@@ -36,13 +36,13 @@ class PendulumEnsembleConfig(Config):
     The run lasts ``duration_s`` rounded up to a whole number of windows of ``window_s``.
     """
 
-    duration_s: pydantic.PositiveFloat = 100.0
-    step_s: pydantic.PositiveFloat = 0.01
-    window_s: pydantic.PositiveFloat = 20.0
-    damping_per_s: float = pydantic.Field(0.2, ge=0.0)
-    stiffness_per_s2: pydantic.PositiveFloat = 1.0
-    drive_amplitude_rad_s2: float = pydantic.Field(1.2, ge=0.0)
-    drive_frequency_rad_s: pydantic.PositiveFloat = 2.0 / 3.0
+    duration_s: pydantic.PositiveFloat = 100.0  # simulated time of each member (rounded up to whole windows)
+    step_s: pydantic.PositiveFloat = 0.01  # fixed step of the ensemble engine
+    window_s: pydantic.PositiveFloat = 20.0  # last stretch of the run whose net turns label a member
+    damping_per_s: float = pydantic.Field(0.2, ge=0.0)  # viscous damping per unit inertia c
+    stiffness_per_s2: pydantic.PositiveFloat = 1.0  # g / l [1/s^2]
+    drive_amplitude_rad_s2: float = pydantic.Field(1.2, ge=0.0)  # forcing amplitude a
+    drive_frequency_rad_s: pydantic.PositiveFloat = 2.0 / 3.0  # forcing angular frequency w
     theta0_rad: tuple[float, float] = (-math.pi, math.pi)  # Monte Carlo: uniform initial angle
     omega0_rad_s: tuple[float, float] = (-1.0, 1.0)  # Monte Carlo: uniform initial angular velocity
 
@@ -107,11 +107,11 @@ def monte_carlo_job(config: PendulumEnsembleConfig, members: int, seed: int) -> 
 class BasinGridConfig(Config):
     """A grid of initial states: cell centres of ``n_theta`` x ``n_omega`` cells (SI units)."""
 
-    ensemble: PendulumEnsembleConfig = PendulumEnsembleConfig()
-    theta_rad: tuple[float, float] = (-math.pi, math.pi)
-    omega_rad_s: tuple[float, float] = (-2.0, 2.0)
-    n_theta: int = pydantic.Field(100, ge=1)
-    n_omega: int = pydantic.Field(100, ge=1)
+    ensemble: PendulumEnsembleConfig = PendulumEnsembleConfig()  # the pendulum and the run
+    theta_rad: tuple[float, float] = (-math.pi, math.pi)  # range of initial angles of the grid
+    omega_rad_s: tuple[float, float] = (-2.0, 2.0)  # range of initial angular velocities of the grid
+    n_theta: int = pydantic.Field(100, ge=1)  # grid cells in theta
+    n_omega: int = pydantic.Field(100, ge=1)  # grid cells in omega
 
     def axes(self) -> tuple[np.ndarray, np.ndarray]:
         """Cell centres: theta [rad] and omega [rad/s]."""

@@ -25,13 +25,13 @@ __all__ = ["PendulumRotationMap", "RotationMapConfig"]
 class RotationMapConfig(Config):
     """A grid of drive amplitudes [rad/s^2] and frequencies [rad/s], an ensemble at each point."""
 
-    point: PendulumEnsembleConfig = PendulumEnsembleConfig()
-    amplitude_rad_s2: tuple[float, float] = (0.0, 2.0)
-    n_amplitude: int = pydantic.Field(21, ge=2)
-    frequency_rad_s: tuple[pydantic.PositiveFloat, pydantic.PositiveFloat] = (0.4, 1.6)
-    n_frequency: int = pydantic.Field(13, ge=2)
-    members_per_point: int = pydantic.Field(200, ge=1)
-    seed: int = pydantic.Field(0, ge=0)
+    point: PendulumEnsembleConfig = PendulumEnsembleConfig()  # the pendulum and the run at each point
+    amplitude_rad_s2: tuple[float, float] = (0.0, 2.0)  # range of drive amplitudes of the map
+    n_amplitude: int = pydantic.Field(21, ge=2)  # drive amplitudes of the map
+    frequency_rad_s: tuple[pydantic.PositiveFloat, pydantic.PositiveFloat] = (0.4, 1.6)  # range of drive frequencies
+    n_frequency: int = pydantic.Field(13, ge=2)  # drive frequencies of the map
+    members_per_point: int = pydantic.Field(200, ge=1)  # ensemble members at each point
+    seed: int = pydantic.Field(0, ge=0)  # seed of the members' initial states
 
     @pydantic.field_validator("amplitude_rad_s2", "frequency_rad_s")
     @classmethod

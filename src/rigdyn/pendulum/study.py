@@ -53,9 +53,9 @@ class ControlConfig(Config):
     """The wait-and-act controller's readings (spec defaults; gain k from Table 6.1 unless set)."""
 
     gain: pydantic.NonNegativeFloat | None = None  # k [1/s^2]; None: the case's k (10)
-    gain_reading: Literal["k_over_wn2", "k_over_wn", "k"] = "k_over_wn2"
+    gain_reading: Literal["k_over_wn2", "k_over_wn", "k"] = "k_over_wn2"  # k_nd = k / w_n^2 (spec), k / w_n, or k
     e_min: float = pydantic.Field(-math.pi / 2, ge=-math.pi, le=0.0)  # [rad]
-    push: Literal["along_motion", "literal"] = "along_motion"
+    push: Literal["along_motion", "literal"] = "along_motion"  # push along the motion, or Eq. 6.18 as printed (brakes)
     smoothing: pydantic.PositiveFloat = 3.0  # keep nu_k <= smoothing x nu_peak
     hysteresis: pydantic.NonNegativeFloat = 0.1  # crossing thresholds, in sigma of the smoothed wave
     motor_limit: pydantic.PositiveFloat | None = None  # |u| limit [1]; None: unlimited
@@ -78,11 +78,11 @@ class CustomWaveCase(Config):
         Wait-and-act gain k [1/s^2] (Table 6.1's k; ``control.gain`` overrides it as for the rows).
     """
 
-    name: str = pydantic.Field(pattern=r"^[A-Za-z0-9_]+$", min_length=1, max_length=40)
-    p: pydantic.PositiveFloat
-    cutoff_rad_s: pydantic.PositiveFloat
-    components: int = pydantic.Field(ge=2, le=1000)
-    gain_per_s2: pydantic.NonNegativeFloat = 10.0
+    name: str = pydantic.Field(pattern=r"^[A-Za-z0-9_]+$", min_length=1, max_length=40)  # the case's label
+    p: pydantic.PositiveFloat  # forcing amplitude p, wave height over pendulum length [1]
+    cutoff_rad_s: pydantic.PositiveFloat  # cut-off frequency w_r of the scaled wave (rig time)
+    components: int = pydantic.Field(ge=2, le=1000)  # number of wave components r
+    gain_per_s2: pydantic.NonNegativeFloat = 10.0  # wait-and-act gain k [1/s^2] (control.gain overrides it)
 
     @pydantic.field_validator("name")
     @classmethod
@@ -95,20 +95,24 @@ class CustomWaveCase(Config):
 class WaveCaseConfig(Config):
     """One case: its wave, the pendulum, the run and the controller (SI; p, gamma, R non-dimensional)."""
 
-    case: str = "d"
-    p: pydantic.PositiveFloat = 0.1774
+    case: str = "d"  # the case's label
+    p: pydantic.PositiveFloat = 0.1774  # forcing amplitude p, wave height over pendulum length [1]
     cutoff_rad_s: pydantic.PositiveFloat = 60.0  # w_r of Table 6.1, a rig cut-off
-    components: int = pydantic.Field(10, ge=2, le=1000)
+    components: int = pydantic.Field(10, ge=2, le=1000)  # number of wave components r
     gain: pydantic.NonNegativeFloat = 10.0  # k of Table 6.1 [1/s^2]
     control: ControlConfig = ControlConfig()
-    gamma: pydantic.NonNegativeFloat = WAVE_GAMMA
+    gamma: pydantic.NonNegativeFloat = WAVE_GAMMA  # nondimensional damping gamma = c / (m w_n) [1]
     length_m: pydantic.PositiveFloat = RIG_LENGTH  # pendulum length l [m]: w_n = sqrt(g / l) scales the wave
-    duration_s: pydantic.PositiveFloat = 100.0
-    step_s: pydantic.PositiveFloat = 1e-3
-    initial: Literal["random", "rotating", "rest"] = "random"
-    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = "upper_edge"
-    frequency_target: Literal["dominant", "analytic_peak"] = "dominant"
-    height: Literal["realised", "spectral", "nominal"] = "realised"
+    duration_s: pydantic.PositiveFloat = 100.0  # rig time of each run
+    step_s: pydantic.PositiveFloat = 1e-3  # fixed integration step (rig time)
+    initial: Literal["random", "rotating", "rest"] = "random"  # initial state: random, rotating (0, 2) or at rest
+    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = pydantic.Field(
+        "upper_edge", description="amplitudes a_k from S at the band's upper edge (as printed), at its centre, "
+                                  "or from the band's energy")
+    frequency_target: Literal["dominant", "analytic_peak"] = pydantic.Field(
+        "dominant", description="frequency scaled to 2 w_n: the largest component, or the spectrum's analytic peak")
+    height: Literal["realised", "spectral", "nominal"] = pydantic.Field(
+        "realised", description="significant height set to p: realised, spectral (4 sqrt(m0)) or nominal (Hs)")
 
     @pydantic.model_validator(mode="after")
     def _step_fits(self) -> "WaveCaseConfig":
@@ -144,26 +148,30 @@ class WaveStudyConfig(Config):
 
     cases: tuple[CaseName, ...] = CASES  # Table 6.1 rows
     custom_cases: tuple[CustomWaveCase, ...] = ()  # cases of one's own, after the rows
-    realisations: int = pydantic.Field(1000, ge=2, le=10_000_000)
+    realisations: int = pydantic.Field(1000, ge=2, le=10_000_000)  # wave realisations per case
     control: ControlConfig = ControlConfig()
-    gamma: pydantic.NonNegativeFloat = WAVE_GAMMA
+    gamma: pydantic.NonNegativeFloat = WAVE_GAMMA  # nondimensional damping gamma = c / (m w_n) [1]
     length_m: pydantic.PositiveFloat = RIG_LENGTH  # pendulum length l [m]
     duration_s: pydantic.PositiveFloat = 100.0  # 100 s of rig time (tau2 = 601.7)
-    step_s: pydantic.PositiveFloat = 1e-3
-    initial: Literal["random", "rotating", "rest"] = "random"
-    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = "upper_edge"
-    frequency_target: Literal["dominant", "analytic_peak"] = "dominant"
-    height: Literal["realised", "spectral", "nominal"] = "realised"
+    step_s: pydantic.PositiveFloat = 1e-3  # fixed integration step (rig time)
+    initial: Literal["random", "rotating", "rest"] = "random"  # initial state: random, rotating (0, 2) or at rest
+    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = pydantic.Field(
+        "upper_edge", description="amplitudes a_k from S at the band's upper edge (as printed), at its centre, "
+                                  "or from the band's energy")
+    frequency_target: Literal["dominant", "analytic_peak"] = pydantic.Field(
+        "dominant", description="frequency scaled to 2 w_n: the largest component, or the spectrum's analytic peak")
+    height: Literal["realised", "spectral", "nominal"] = pydantic.Field(
+        "realised", description="significant height set to p: realised, spectral (4 sqrt(m0)) or nominal (Hs)")
     examples: int = pydantic.Field(1, ge=0, le=20)  # members 0..examples-1 of each case, recorded
     record_every: int = pydantic.Field(100, ge=1)  # steps between recorded samples of the examples
-    confidence: float = pydantic.Field(0.95, gt=0.0, lt=1.0)
+    confidence: float = pydantic.Field(0.95, gt=0.0, lt=1.0)  # confidence level of the intervals [1]
     r_bins: int = pydantic.Field(60, ge=2)  # histogram bins of R over [0, r_max]
     r_max: pydantic.PositiveFloat = 1.8  # the widest R axis of Fig. 6.23
-    effort_bins: int = pydantic.Field(40, ge=2)
+    effort_bins: int = pydantic.Field(40, ge=2)  # histogram bins of the effort over [0, effort_max]
     effort_max: pydantic.PositiveFloat = 0.04  # the effort axis of Fig. 6.24
-    kde_points: int = pydantic.Field(181, ge=2)
-    bootstrap: int = pydantic.Field(200, ge=10)
-    seed: int = pydantic.Field(6023, ge=0)
+    kde_points: int = pydantic.Field(181, ge=2)  # points of each density estimate over its axis
+    bootstrap: int = pydantic.Field(200, ge=10)  # bootstrap resamples of the density estimates' bands
+    seed: int = pydantic.Field(6023, ge=0)  # seed of the waves' phases and the initial states
 
     @pydantic.field_validator("cases")
     @classmethod

@@ -62,17 +62,19 @@ class InitiationConfig(Config):
     control_noise: pydantic.NonNegativeFloat = 0.0  # half-width of uniform noise on u [1]
     excitation_noise: pydantic.NonNegativeFloat = 0.0  # half-width of uniform noise on Y_tt / g [1]
     tdf_lag: Literal["current", "fixed"] = "current"  # the current forcing period, or fixed_lag_s
-    fixed_lag_s: pydantic.PositiveFloat = 0.5
+    fixed_lag_s: pydantic.PositiveFloat = 0.5  # delay of the TDF controller when tdf_lag = "fixed"
     controllers: tuple[ControllerName, ...] = pydantic.Field(
         ("none", "bang_bang", "bang_bang_orbit", "velocity_comparison", "velocity_comparison_halves", "tdf",
-         "tdf_literal"), min_length=1)
-    frequencies_hz: tuple[pydantic.PositiveFloat, ...] = pydantic.Field((1.6, 2.0, 2.5), min_length=1)
-    p_values: tuple[pydantic.PositiveFloat, ...] = pydantic.Field((0.2, 0.3, 0.5), min_length=1)
-    trials: int = pydantic.Field(40, ge=2, le=100_000)
-    duration_s: pydantic.PositiveFloat = 30.0
+         "tdf_literal"), min_length=1)  # the controllers compared, each on the same trials
+    frequencies_hz: tuple[pydantic.PositiveFloat, ...] = pydantic.Field(
+        (1.6, 2.0, 2.5), min_length=1)  # forcing frequencies Omega / (2 pi)
+    p_values: tuple[pydantic.PositiveFloat, ...] = pydantic.Field(
+        (0.2, 0.3, 0.5), min_length=1)  # forcing amplitudes p = A Omega^2 / g [1]
+    trials: int = pydantic.Field(40, ge=2, le=100_000)  # trials per controller, frequency and p
+    duration_s: pydantic.PositiveFloat = 30.0  # length of each trial
     window_s: pydantic.PositiveFloat = 5.0  # the end of the trial judged for a period-1 rotation
-    save_interval_s: pydantic.PositiveFloat = 0.05  # a multiple of the 1 ms step
-    seed: int = pydantic.Field(20240601, ge=0)
+    save_interval_s: pydantic.PositiveFloat = 0.05  # sampling of the stored histories, a multiple of the 1 ms step
+    seed: int = pydantic.Field(20240601, ge=0)  # seed of the initial conditions and forcing phases of the trials
 
     def notices(self) -> list[str]:
         """Settings that change nothing in this config (see :meth:`rigdyn.config.Config.notices`)."""

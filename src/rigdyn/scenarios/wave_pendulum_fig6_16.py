@@ -37,20 +37,22 @@ FIG_6_16_TAU = 100.0  # Fig. 6.16's tau axis
 class WaveExcitedPendulumConfig(Config):
     """Figs 6.16-6.17 (SI; the wave and R are non-dimensional)."""
 
-    significant_height_m: pydantic.PositiveFloat = 0.47
+    significant_height_m: pydantic.PositiveFloat = 0.47  # significant height Hs of the full-scale Pierson-Moskowitz sea
     cutoff_rad_s: pydantic.PositiveFloat = 10.0  # full-scale w_r (as in Fig. 6.12)
-    components: int = pydantic.Field(5, ge=1, le=1000)
-    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = "upper_edge"
-    length_m: pydantic.PositiveFloat = 0.271
+    components: int = pydantic.Field(5, ge=1, le=1000)  # number of wave components r
+    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = pydantic.Field(
+        "upper_edge", description="amplitudes a_k from S at the band's upper edge (as printed), at its centre, "
+                                  "or from the band's energy")
+    length_m: pydantic.PositiveFloat = 0.271  # pendulum length l
     forcing_amplitude: pydantic.PositiveFloat | None = None  # p; None: Hs / l
-    gamma: pydantic.NonNegativeFloat = 0.01
-    duration_s: pydantic.PositiveFloat = 100.0
-    step_s: pydantic.PositiveFloat = 1e-3
-    initial: Literal["random", "rotating", "rest"] = "random"
+    gamma: pydantic.NonNegativeFloat = 0.01  # nondimensional damping gamma = c / (m w_n) [1]
+    duration_s: pydantic.PositiveFloat = 100.0  # rig time of each run
+    step_s: pydantic.PositiveFloat = 1e-3  # fixed integration step (rig time)
+    initial: Literal["random", "rotating", "rest"] = "random"  # initial state: random, rotating (0, 2) or at rest
     waves: int = pydantic.Field(5, ge=1, le=50)  # drawn in Fig. 6.17
     realisations: int = pydantic.Field(100, ge=5, le=100_000)  # the ensemble the claims are decided on
-    record_every: int = pydantic.Field(20, ge=1)
-    seed: int = pydantic.Field(616, ge=0)
+    record_every: int = pydantic.Field(20, ge=1)  # steps between recorded samples
+    seed: int = pydantic.Field(616, ge=0)  # seed of the waves' phases and the initial states
 
     @pydantic.model_validator(mode="after")
     def _step_fits(self):

@@ -38,15 +38,15 @@ class ControlExampleConfig(Config):
     """One Table 6.1 case, or a ``custom`` case of one's own (p, w_r, r, k), a small ensemble, uncontrolled and
     controlled (SI; tau = w_n t)."""
 
-    case: str = "d"
+    case: str = "d"  # Table 6.1 case
     custom: CustomWaveCase | None = None  # a case of one's own instead of the Table 6.1 row ``case``
     length_m: pydantic.PositiveFloat = RIG_LENGTH  # pendulum length l [m]
-    realisations: int = pydantic.Field(24, ge=1, le=2000)
+    realisations: int = pydantic.Field(24, ge=1, le=2000)  # members of the ensemble (wave realisations)
     example: int | None = pydantic.Field(None, ge=0)  # None: the first member matching the caption
     control: ControlConfig = ControlConfig()
-    gamma: pydantic.NonNegativeFloat = 0.01
-    duration_s: pydantic.PositiveFloat = 100.0
-    step_s: pydantic.PositiveFloat = 1e-3
+    gamma: pydantic.NonNegativeFloat = 0.01  # nondimensional damping gamma = c / (m w_n) [1]
+    duration_s: pydantic.PositiveFloat = 100.0  # rig time of each run
+    step_s: pydantic.PositiveFloat = 1e-3  # fixed integration step (rig time)
     record_every: int = pydantic.Field(10, ge=1)  # steps between recorded samples
     plot_tau: pydantic.PositiveFloat = 200.0  # the tau axes of Figs 6.21-6.22
     seed: int = pydantic.Field(6023, ge=0)  # the seed of the Fig. 6.23 study: the same members
@@ -95,13 +95,13 @@ class ControlExampleConfig(Config):
 class Fig621Config(ControlExampleConfig):
     """Fig. 6.21: Table 6.1 case d (p = 0.1774)."""
 
-    case: str = "d"
+    case: str = "d"  # Table 6.1 case
 
 
 class Fig622Config(ControlExampleConfig):
     """Fig. 6.22: Table 6.1 case e (p = 0.1984)."""
 
-    case: str = "e"
+    case: str = "e"  # Table 6.1 case
 
 
 def _mixed(theta: np.ndarray, velocity: np.ndarray) -> np.ndarray:

@@ -27,11 +27,11 @@ class SpectraConfig(Config):
     """Fig. 6.11 setup (SI units)."""
 
     significant_heights_m: tuple[pydantic.PositiveFloat, ...] = pydantic.Field(
-        (1e-4, 1e-3, 1e-2, 1e-1), min_length=1)
-    omega_min_rad_s: pydantic.PositiveFloat = 1.0
-    omega_max_rad_s: pydantic.PositiveFloat = 1000.0
-    points: int = pydantic.Field(2000, ge=10, le=1_000_000)
-    g_m_s2: pydantic.PositiveFloat = 9.81
+        (1e-4, 1e-3, 1e-2, 1e-1), min_length=1)  # significant heights Hs of the Pierson-Moskowitz spectra
+    omega_min_rad_s: pydantic.PositiveFloat = 1.0  # lowest frequency of the spectra
+    omega_max_rad_s: pydantic.PositiveFloat = 1000.0  # highest frequency of the spectra
+    points: int = pydantic.Field(2000, ge=10, le=1_000_000)  # log-spaced frequencies of the spectra
+    g_m_s2: pydantic.PositiveFloat = 9.81  # gravitational acceleration g [m/s^2]
 
     @pydantic.model_validator(mode="after")
     def _a_band(self):

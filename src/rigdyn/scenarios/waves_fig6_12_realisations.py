@@ -36,16 +36,18 @@ PLOT_RANGE_M = 1.0  # the Y axes of Fig. 6.12 span [-1, 1] m
 class RealisationsConfig(Config):
     """Fig. 6.12 setup (SI units)."""
 
-    significant_height_m: pydantic.PositiveFloat = 0.95
-    cutoff_rad_s: pydantic.PositiveFloat = 5.0
-    components: int = pydantic.Field(5, ge=1, le=10_000)
-    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = "upper_edge"
-    realisations: int = pydantic.Field(5, ge=1, le=1000)
-    duration_s: pydantic.PositiveFloat = 100.0
-    step_s: pydantic.PositiveFloat = 0.01
-    ensemble_members: int = pydantic.Field(20_000, ge=100, le=10_000_000)
-    ensemble_time_s: float = pydantic.Field(50.0, ge=0.0)
-    seed: int = 0
+    significant_height_m: pydantic.PositiveFloat = 0.95  # significant height Hs of the Pierson-Moskowitz sea
+    cutoff_rad_s: pydantic.PositiveFloat = 5.0  # cut-off frequency w_r of the equal-energy components
+    components: int = pydantic.Field(5, ge=1, le=10_000)  # number of wave components r
+    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = pydantic.Field(
+        "upper_edge", description="amplitudes a_k from S at the band's upper edge (as printed), at its centre, "
+                                  "or from the band's energy")
+    realisations: int = pydantic.Field(5, ge=1, le=1000)  # realisations drawn as time histories
+    duration_s: pydantic.PositiveFloat = 100.0  # length of each drawn record
+    step_s: pydantic.PositiveFloat = 0.01  # sampling step of the records
+    ensemble_members: int = pydantic.Field(20_000, ge=100, le=10_000_000)  # realisations of the elevation statistics
+    ensemble_time_s: float = pydantic.Field(50.0, ge=0.0)  # time of the elevation statistics over the members
+    seed: int = 0  # seed of the random phases
 
     @pydantic.model_validator(mode="after")
     def _step_fits(self):

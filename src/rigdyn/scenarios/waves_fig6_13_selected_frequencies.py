@@ -47,19 +47,22 @@ FIG_6_14_AXIS = 50.0  # rad/s: the w axis of Fig. 6.14 ends here
 class SelectedFrequenciesConfig(Config):
     """Figs 6.13-6.14 setup (SI units)."""
 
-    significant_height_m: pydantic.PositiveFloat = 0.95
-    cutoff_rad_s: pydantic.PositiveFloat = 5.0
-    components: int = pydantic.Field(5, ge=1, le=10_000)
-    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = "upper_edge"
-    frequency_target: Literal["dominant", "analytic_peak"] = "dominant"
-    length_m: pydantic.PositiveFloat = 0.271
-    record_duration_s: pydantic.PositiveFloat = 100.0
-    sample_interval_s: pydantic.PositiveFloat = 0.01
-    include_endpoint: bool = True
-    window: Literal["rectangular", "hann"] = "rectangular"
-    realisations: int = pydantic.Field(200, ge=1, le=100_000)
-    points: int = pydantic.Field(501, ge=10, le=100_000)
-    seed: int = 0
+    significant_height_m: pydantic.PositiveFloat = 0.95  # significant height Hs of the Pierson-Moskowitz sea
+    cutoff_rad_s: pydantic.PositiveFloat = 5.0  # cut-off frequency w_r of the equal-energy components
+    components: int = pydantic.Field(5, ge=1, le=10_000)  # number of wave components r
+    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = pydantic.Field(
+        "upper_edge", description="amplitudes a_k from S at the band's upper edge (as printed), at its centre, "
+                                  "or from the band's energy")
+    frequency_target: Literal["dominant", "analytic_peak"] = pydantic.Field(
+        "dominant", description="frequency scaled to 2 w_n: the largest component, or the spectrum's analytic peak")
+    length_m: pydantic.PositiveFloat = 0.271  # pendulum length l of the scaling
+    record_duration_s: pydantic.PositiveFloat = 100.0  # length of each record whose periodogram peak is taken
+    sample_interval_s: pydantic.PositiveFloat = 0.01  # sampling step of the records
+    include_endpoint: bool = True  # whether a record includes its end time
+    window: Literal["rectangular", "hann"] = "rectangular"  # window of the periodogram
+    realisations: int = pydantic.Field(200, ge=1, le=100_000)  # records, each with its own random phases
+    points: int = pydantic.Field(501, ge=10, le=100_000)  # frequencies of the drawn spectrum, from 0 to cutoff_rad_s
+    seed: int = 0  # seed of the random phases
 
     @pydantic.model_validator(mode="after")
     def _step_fits(self):

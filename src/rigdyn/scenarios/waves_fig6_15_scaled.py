@@ -39,18 +39,22 @@ FIG_AXIS_END = 600.0  # the tau axes of Fig. 6.15 end at 600
 class ScaledWavesConfig(Config):
     """Fig. 6.15 setup (SI units; the wave itself is non-dimensional)."""
 
-    significant_height_m: pydantic.PositiveFloat = 0.95
-    cutoff_rad_s: pydantic.PositiveFloat = 5.0
-    components: int = pydantic.Field(5, ge=1, le=10_000)
-    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = "upper_edge"
-    length_m: pydantic.PositiveFloat = 0.271
+    significant_height_m: pydantic.PositiveFloat = 0.95  # significant height Hs of the Pierson-Moskowitz sea
+    cutoff_rad_s: pydantic.PositiveFloat = 5.0  # cut-off frequency w_r of the equal-energy components
+    components: int = pydantic.Field(5, ge=1, le=10_000)  # number of wave components r
+    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = pydantic.Field(
+        "upper_edge", description="amplitudes a_k from S at the band's upper edge (as printed), at its centre, "
+                                  "or from the band's energy")
+    length_m: pydantic.PositiveFloat = 0.271  # pendulum length l of the scaling
     forcing_amplitude: pydantic.PositiveFloat | None = None  # None: Hs / l
-    frequency_target: Literal["dominant", "analytic_peak"] = "dominant"
-    height: Literal["realised", "spectral", "nominal"] = "realised"
-    realisations: int = pydantic.Field(5, ge=1, le=1000)
-    rig_duration_s: pydantic.PositiveFloat = 100.0
-    rig_step_s: pydantic.PositiveFloat = 0.01
-    seed: int = 0
+    frequency_target: Literal["dominant", "analytic_peak"] = pydantic.Field(
+        "dominant", description="frequency scaled to 2 w_n: the largest component, or the spectrum's analytic peak")
+    height: Literal["realised", "spectral", "nominal"] = pydantic.Field(
+        "realised", description="significant height scaled to p: realised, spectral (4 sqrt(m0)) or nominal (Hs)")
+    realisations: int = pydantic.Field(5, ge=1, le=1000)  # realisations drawn
+    rig_duration_s: pydantic.PositiveFloat = 100.0  # rig time of each record
+    rig_step_s: pydantic.PositiveFloat = 0.01  # sampling step of the records (rig time)
+    seed: int = 0  # seed of the random phases
 
     @pydantic.model_validator(mode="after")
     def _step_fits(self):
