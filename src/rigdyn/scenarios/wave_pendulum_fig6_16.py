@@ -24,7 +24,7 @@ from rigdyn.config import Config
 from rigdyn.pendulum.model import PendulumParams
 from rigdyn.pendulum.predictive import run_wave_pendulums
 from rigdyn.pendulum.waves import initial_states, member_phases, running_rotation_number
-from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.base import Quantity, provenance, setup_of
 from rigdyn.scenarios.registry import register
 from rigdyn.waves import PiersonMoskowitz, elevation, equal_energy, scale_to_rig, wave_components
 
@@ -147,18 +147,29 @@ class WaveExcitedPendulum:
         }
 
     def plot(self, ds: xr.Dataset) -> Figure:
-        fig = Figure(figsize=(8, 9))
+        setup = setup_of(self, ds)
+        config = setup.config
         n = ds.sizes["wave"]
-        axes = fig.subplots(2 + n, 1)
+        rows = (n + 1) // 2
+        fig = Figure(figsize=(10, 2.3 * (rows + 1) + 0.5), layout="constrained")
+        grid = fig.add_gridspec(rows + 1, 2)
+        tau = r"$\tau = \omega_n t$ [1]"
+        first = ds["wave"].values[0]
         early = ds.isel(wave=0).where(ds["time"] <= FIG_6_16_TAU, drop=True)
-        axes[0].plot(early["time"], early["y"], color="tab:green", lw=0.8)
-        axes[0].set(ylabel="y", title=f"Fig. 6.16: p = {ds.attrs['forcing_amplitude_p']:.4g}")
-        axes[1].plot(early["time"], (early["theta"] + np.pi) % (2 * np.pi) - np.pi, ",", color="tab:red")
-        axes[1].set(ylabel="theta", xlabel="tau")
-        for ax, running in zip(axes[2:], ds["running_R"].values):
+        wave_ax, angle_ax = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
+        wave_ax.plot(early["time"], early["y"], color="tab:green", lw=0.8)
+        wave_ax.set(xlabel=tau, ylabel="y = Y / l [1]")
+        wave_ax.set_title(f"{setup.figure('Fig. 6.16: ')}wave {first}: base excitation", fontsize=9)
+        angle_ax.plot(early["time"], (early["theta"] + np.pi) % (2 * np.pi) - np.pi, ",", color="tab:red")
+        angle_ax.set(xlabel=tau, ylabel=r"$\theta$ (wrapped) [rad]")
+        angle_ax.set_title(f"{setup.figure('Fig. 6.16: ')}wave {first}: pendulum angle", fontsize=9)
+        for k, (wave, running) in enumerate(zip(ds["wave"].values, ds["running_R"].values)):
+            ax = fig.add_subplot(grid[1 + k // 2, k % 2])
             ax.plot(ds["time"], running, color="k", lw=0.8)
-            ax.set(ylabel="R", ylim=(0, max(R_AXIS_TOP, float(np.nanmax(running[len(running) // 10:])) * 1.1)))
-        axes[2].set_title("Fig. 6.17: running rotation number")
-        axes[-1].set_xlabel("tau")
-        fig.tight_layout()
+            ax.set(xlabel=tau, ylabel="running R [1]",
+                   ylim=(0, max(R_AXIS_TOP, float(np.nanmax(running[len(running) // 10:])) * 1.1)))
+            ax.set_title(f"{setup.figure('Fig. 6.17: ')}wave {wave}: R(tau), final R = {running[-1]:.3f}", fontsize=9)
+        fig.suptitle(setup.title("Figs 6.16-6.17", f"p = {ds.attrs['forcing_amplitude_p']:.4g}, Hs = "
+                                 f"{config.significant_height_m:g} m, w_r = {config.cutoff_rad_s:g} rad/s, "
+                                 f"r = {config.components}, gamma = {config.gamma:g}"), fontsize=10)
         return fig

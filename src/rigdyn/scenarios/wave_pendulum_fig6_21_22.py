@@ -24,7 +24,7 @@ from rigdyn.config import Config, FieldError
 from rigdyn.pendulum.model import RIG_LENGTH
 from rigdyn.pendulum.study import (ROTATING, ControlConfig, CustomWaveCase, WaveStudyConfig, _wave_problem,
                                   example_runs)
-from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.base import Quantity, provenance, setup_of
 from rigdyn.scenarios.registry import register
 from rigdyn.waves import elevation
 
@@ -220,10 +220,12 @@ class WaveControlExample:
 
     def plot(self, ds: xr.Dataset) -> Figure:
         j = self._example(ds)
-        config = self.Config.model_validate_json(ds.attrs["config"])
+        setup = setup_of(self, ds)
+        config = setup.config
         whole = ds.isel(member=j)
+        member = ds["member"].values[j]
         s = whole[["theta", "u", "y"]].sel(time=ds["time"].values[ds["time"].values <= config.plot_tau])
-        fig = Figure(figsize=(10, 6))
+        fig = Figure(figsize=(10, 7.5), layout="constrained")
         axes = fig.subplots(3, 2, sharex=True)
         for col, variant in enumerate(("uncontrolled", "controlled")):
             v = s.sel(variant=variant)
@@ -232,13 +234,14 @@ class WaveControlExample:
             axes[1, col].plot(s["time"], wrapped, ",", color="tab:red")
             axes[2, col].plot(s["time"], v["u"], color="tab:blue", lw=0.8)
             r = float(whole["rotation_number"].sel(variant=variant))
-            axes[0, col].set_title(f"({'ab'[col]}) {variant}, R = {r:.3f}")
-            for ax, label in zip(axes[:, col], ("y", "theta", "u")):
-                ax.set_ylabel(label)
-            axes[2, col].set_xlabel("tau")
-        fig.suptitle(f"Fig. {self.figure}: p = {ds.attrs['p']}, member {j}, "
-                     f"k_nd = {ds.attrs['gain_nondimensional']:.4f}")
-        fig.tight_layout()
+            run = f"({'ab'[col]}) {variant}, member {member}"
+            for ax, label, what in zip(axes[:, col], ("y = Y / l [1]", r"$\theta$ (wrapped) [rad]",
+                                                      "u = T / (m g l) [1]"),
+                                       (f"wave, R = {r:.3f}", "pendulum angle", "control")):
+                ax.set(xlabel=r"$\tau = \omega_n t$ [1]", ylabel=label)
+                ax.set_title(f"{run}: {what}", fontsize=9)
+        fig.suptitle(setup.title(f"Fig. {self.figure}", f"p = {float(ds.attrs['p']):.4g}, "
+                                 f"k_nd = {ds.attrs['gain_nondimensional']:.4f}, gamma = {config.gamma:g}"), fontsize=10)
         return fig
 
 

@@ -19,7 +19,7 @@ from scipy import stats
 from rigdyn.analysis.statistics import quantile_interval
 from rigdyn.execute import Execution
 from rigdyn.pendulum.study import ROTATING, WaveStudyConfig, paired_gain, run_study
-from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.base import Quantity, provenance, setup_of
 from rigdyn.scenarios.registry import register
 
 __all__ = ["WavePendulumStudy", "study_metrics"]
@@ -165,8 +165,9 @@ class WavePendulumStudy:
         return study_metrics(ds)
 
     def plot(self, ds: xr.Dataset) -> Figure:
+        setup = setup_of(self, ds)
         cases = [str(c) for c in ds["case"].values]
-        fig = Figure(figsize=(10, 9))
+        fig = Figure(figsize=(10, 9.5))
         layout = [[f"R{i}" for i in range(j, j + 3)] for j in range(0, 6, 3)] + [["effort"] * 3]
         axes = fig.subplot_mosaic(layout)
         colours = {"uncontrolled": "tab:blue", "controlled": "tab:red"}
@@ -179,15 +180,42 @@ class WavePendulumStudy:
                 ax.plot(ds["R_grid"], v["R_kde_density"], color=colour, lw=1.2, label=variant)
                 ax.fill_between(ds["R_grid"], v["R_kde_density_low"], v["R_kde_density_high"], color=colour,
                                 alpha=0.2, lw=0)
-            ax.set(title=f"{case}) p = {float(s['p'])}", xlabel="R", ylabel="PDF")
-        axes["R0"].legend(fontsize=7)
+            ax.set(xlabel="rotation number R [1]", ylabel="PDF of R [1]")
+            ax.set_title(f"{case}) p = {float(s['p']):g}", fontsize=10)
+            _scale_to_controlled(ax, s, ds["R_grid"].values, ds["R_edges"].values)
+        axes["R0"].legend(fontsize=7, loc="center right")
         ax = axes["effort"]
         for case in cases:
             s = ds.sel(case=case)
             ax.plot(ds["effort_grid"], s["effort_kde_density"], lw=1.2, label=f"p = {float(s['p'])}")
-        ax.set(xlabel="average control effort", ylabel="PDF", title="Fig. 6.24: control effort")
+        ax.set(xlabel="average control effort, mean of |u| [1]", ylabel="PDF of the effort [1]")
+        ax.set_title(f"{setup.figure('Fig. 6.24: ')}control effort (controlled runs)", fontsize=10)
         ax.legend(fontsize=7)
-        fig.suptitle(f"Fig. 6.23: PDF of R, {ds.sizes['member']} realisations per case (blue: uncontrolled, "
-                     "red: controlled)")
+        fig.suptitle(setup.title("Figs 6.23-6.24", f"PDF of R, {ds.sizes['member']} realisations per case "
+                                 "(blue: uncontrolled, red: controlled; y axes scaled to the controlled PDF)"),
+                     fontsize=10)
         fig.tight_layout()
         return fig
+
+
+def _scale_to_controlled(ax, case: xr.Dataset, grid: np.ndarray, edges: np.ndarray) -> None:
+    """Limit the y axis to the controlled PDF (its band and bars, the tallest bar at most twice the band), so
+    that the uncontrolled spike at R = 0 does not flatten it; what is cut off is written in the panel."""
+    controlled, uncontrolled = case.sel(variant="controlled"), case.sel(variant="uncontrolled")
+    band = float(np.nanmax(controlled["R_kde_density_high"].values))
+    bars = float(np.nanmax(controlled["R_histogram_density"].values))
+    top = 1.15 * max(band, min(bars, 2 * band))
+    if not np.isfinite(top) or top <= 0:
+        return
+    ax.set_ylim(0, top)
+    cut = []
+    for name, v in (("uncontrolled", uncontrolled), ("controlled", controlled)):
+        bar = v["R_histogram_density"].values
+        curve = v["R_kde_density"].values
+        i, k = int(np.nanargmax(bar)), int(np.nanargmax(curve))
+        if max(bar[i], curve[k]) > top:
+            at = 0.5 * (edges[i] + edges[i + 1]) if bar[i] >= curve[k] else grid[k]
+            cut.append(f"{name} up to {max(bar[i], curve[k]):.3g} at R = {at:.2f}")
+    if cut:
+        ax.text(0.1, 0.96, "cut off: " + "\n".join(cut), transform=ax.transAxes, ha="left", va="top", fontsize=6,
+                bbox={"facecolor": "white", "edgecolor": "0.7", "lw": 0.5, "alpha": 0.85})

@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 from scipy import optimize
 
 from rigdyn.config import Config
-from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.base import Quantity, provenance, setup_of
 from rigdyn.scenarios.registry import register
 from rigdyn.waves import PiersonMoskowitz
 
@@ -120,7 +120,8 @@ class WaveSpectra:
             line, = ax.loglog(omega, np.where(s > 1e-30, s, np.nan), label=f"Hs = {hs_label(hs)} m")
             ax.plot(peak, top, "o", color=line.get_color())
             ax.annotate(f"{peak:.4g}", (peak, top), textcoords="offset points", xytext=(4, 4), fontsize=8)
-        ax.set(xlabel="w [rad/s]", ylabel="S(w) [m^2 s/rad]", ylim=(1e-30, 10), title="Fig. 6.11")
+        ax.set(xlabel="w [rad/s]", ylabel="S(w) [m^2 s/rad]", ylim=(1e-30, 10))
+        ax.set_title(setup_of(self, ds).title("Fig. 6.11", "Pierson-Moskowitz spectra, peaks in rad/s"), fontsize=10)
         ax.legend(fontsize=8)
         fig.tight_layout()
         return fig

@@ -15,7 +15,7 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from rigdyn.config import Config
-from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.base import Quantity, provenance, setup_of
 from rigdyn.scenarios.registry import register
 from rigdyn.waves import (
     PiersonMoskowitz,
@@ -130,9 +130,9 @@ class WaveRealisations:
         axes = np.atleast_1d(fig.subplots(n, 1, sharex=True))
         for ax, record in zip(axes, ds["elevation"].values):
             ax.plot(ds["time"], record, color="tab:blue", lw=0.8)
-            ax.set(ylabel="Y [m]", ylim=(-PLOT_RANGE_M, PLOT_RANGE_M))
-        axes[0].set_title("Fig. 6.12: Hs = {:.3g} m, w_r = {:.3g} rad/s, r = {}".format(
-            ds.attrs["target_significant_height_m"], ds.attrs["cutoff_rad_s"], ds.sizes["component"]))
+            ax.set(xlabel="t [s]", ylabel="Y [m]", ylim=(-PLOT_RANGE_M, PLOT_RANGE_M))
+        axes[0].set_title(setup_of(self, ds).title("Fig. 6.12", "Hs = {:.3g} m, w_r = {:.3g} rad/s, r = {}".format(
+            ds.attrs["target_significant_height_m"], ds.attrs["cutoff_rad_s"], ds.sizes["component"])), fontsize=10)
         axes[-1].set_xlabel("t [s]")
         fig.tight_layout()
         return fig

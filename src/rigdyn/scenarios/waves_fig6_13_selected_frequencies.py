@@ -18,7 +18,7 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from rigdyn.config import Config
-from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.base import Quantity, provenance, setup_of
 from rigdyn.scenarios.registry import register
 from rigdyn.waves import (
     PiersonMoskowitz,
@@ -169,15 +169,19 @@ class SelectedFrequencies:
         fig = Figure(figsize=(10, 3.6))
         left, right = fig.subplots(1, 2)
         factor = float(ds["frequency_factor"])
+        setup = setup_of(self, ds)
         omega, density = ds["omega"].values, ds["normalised_density"].values
-        for ax, scale, peak, name in ((left, 1.0, ds["periodogram_peak"].values[0], "Fig. 6.13"),
-                                      (right, factor, ds["rig_periodogram_peak"].values[0], "Fig. 6.14")):
+        for ax, scale, peak, name in ((left, 1.0, ds["periodogram_peak"].values[0],
+                                       setup.title("Fig. 6.13", f"full scale, Hs = {setup.config.significant_height_m:g} m")),
+                                      (right, factor, ds["rig_periodogram_peak"].values[0],
+                                       setup.title("Fig. 6.14", f"scaled to the rig (frequencies x {factor:.4g})"))):
             ax.plot(scale * omega, density, color="tab:blue")
             ax.plot(scale * ds["component_frequency"], ds["component_density"], "o", mfc="none",
                     color="tab:red", label="selected w_k")
             peak_density = np.interp(peak / scale, omega, density)
             ax.plot(peak, peak_density, "*", color="k", ms=10, label=f"periodogram peak {peak:.4f} rad/s")
-            ax.set(xlabel="w [rad/s]", ylabel="S(w) / max S", title=name, ylim=(0, 1.1))
+            ax.set(xlabel="w [rad/s]", ylabel="S(w) / max S [1]", ylim=(0, 1.1))
+            ax.set_title(name, fontsize=9)
             ax.legend(fontsize=8)
         fig.tight_layout()
         return fig

@@ -16,7 +16,7 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from rigdyn.config import Config
-from rigdyn.scenarios.base import Quantity, provenance
+from rigdyn.scenarios.base import Quantity, provenance, setup_of
 from rigdyn.scenarios.registry import register
 from rigdyn.scenarios.waves_fig6_13_selected_frequencies import CONTRAST, PRINTED_REASON, RECORD_READING
 from rigdyn.waves import (
@@ -124,9 +124,8 @@ class ScaledWaves:
         axes = np.atleast_1d(fig.subplots(n, 1, sharex=True))
         for ax, record in zip(axes, ds["elevation"].values):
             ax.plot(ds["time"], record, color="tab:green", lw=0.5)
-            ax.set(ylabel="y")
-        axes[0].set_title(f"Fig. 6.15: scaled waves, p = {ds.attrs['forcing_amplitude_p']:.4g}, "
-                          f"l = {ds.attrs['length_m']} m")
-        axes[-1].set_xlabel("tau")
+            ax.set(xlabel=r"$\tau = \omega_n t$ [1]", ylabel="y = c Y [1]")
+        axes[0].set_title(setup_of(self, ds).title("Fig. 6.15", f"scaled waves, p = {ds.attrs['forcing_amplitude_p']:.4g}, "
+                                                   f"l = {ds.attrs['length_m']:g} m"), fontsize=10)
         fig.tight_layout()
         return fig
