@@ -75,9 +75,10 @@ for _name in ("open_loop",):
 for _name in ("sliding_mode", "pi_speed", "soft_torque"):
     EXEMPT_IN["drill_control_comparison", _name, "off_1"] = ("the controllers stay on from switch_on_s to the end "
                                                              "of the run (the comparison's design)")
-for _field in ("on_1", "off_1"):
-    EXEMPT_IN["map.drill_delay", "controller", _field] = ("the PI loop acts from t = 0 to the end of every run "
-                                                          "(the chart's runs start on steady drilling)")
+for _law in ("pi", "soft_torque", "sliding_mode"):
+    for _field in ("on_1", "off_1"):
+        EXEMPT_IN["map.drill_delay", _law, _field] = ("each charted loop acts from t = 0 to the end of every run "
+                                                      "(the chart's runs start on steady drilling)")
 for _case in "abcdef":
     EXEMPT_IN["table4.3", f"case_{_case}", "off_1"] = "each case stays on from switch_on_s to the end of the run"
     for _field in ("target_speed", "surface_gain", "ct_hat", "jt_hat", "m_ct", "m_jt"):
