@@ -51,6 +51,7 @@ LINEARISED = ("pi", "soft_torque")  # the loops with a linearisation (the slidin
 GAINS = {"pi": ("proportional gain k_p of the PI loop", "N m s/rad"),
          "soft_torque": ("proportional gain k_p of the soft-torque loop", "N m s/rad"),
          "sliding_mode": ("sliding-surface gain lambda", "1/s")}
+SYMBOLS = {"pi": "k_p", "soft_torque": "k_p", "sliding_mode": "lambda"}  # axis labels
 TITLES = {"pi": "PI speed loop", "soft_torque": "soft-torque loop", "sliding_mode": "sliding-mode law"}
 VARIABLES = (
     Variable("growth_rate", "1/s", "growth rate of the speed deviation (top and bit) between the window's halves"),
@@ -327,7 +328,7 @@ class DelayChart:
         delays = ds["delay"].values
         for row, law in enumerate(laws):
             gains = ds[f"gain_{law}"].values
-            long_name, unit = GAINS[law]
+            unit = GAINS[law][1]
             linear = law in LINEARISED
             shown = ds[f"root_real_{law}"].values if linear else ds[f"growth_rate_{law}"].values
             limit = max(float(np.nanmax(np.abs(shown))), 1e-6)
@@ -341,9 +342,10 @@ class DelayChart:
             ax.plot(d[grows], g[grows], "x", color="0.15", ms=3.5, label="simulation grows")
             if linear:
                 self._boundary(ax, ds, law)
-            ax.set(xlabel="actuator delay [s]", ylabel=f"{long_name} [{unit}]", yscale="log",
-                   title=f"{TITLES[law]} at steady drilling: " + ("linear stability and simulation" if linear
-                                                                  else "simulation (no linearisation)"))
+            ax.set(xlabel="actuator delay [s]", ylabel=f"{SYMBOLS[law]} [{unit}]", yscale="log",
+                   title=f"{TITLES[law]}: " + ("linear stability, simulation" if linear
+                                               else "simulation (no linearisation)"))
+            self._gain_ticks(ax, gains)
             ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncols=2, fontsize=8)
             ax = figure.add_subplot(len(laws), 2, 2 * row + 2)
             mesh = ax.pcolormesh(delays, gains, ds[f"bit_speed_range_{law}"].values, cmap="viridis",
@@ -351,9 +353,17 @@ class DelayChart:
             figure.colorbar(mesh, ax=ax, label="peak-to-peak bit speed [rad/s]")
             if linear:
                 self._boundary(ax, ds, law)
-            ax.set(xlabel="actuator delay [s]", ylabel=f"{long_name} [{unit}]", yscale="log",
-                   title=f"{TITLES[law]}: peak-to-peak bit speed, end of the window")
+            ax.set(xlabel="actuator delay [s]", ylabel=f"{SYMBOLS[law]} [{unit}]", yscale="log",
+                   title=f"{TITLES[law]}: peak-to-peak bit speed at the end")
+            self._gain_ticks(ax, gains)
         return figure
+
+    @staticmethod
+    def _gain_ticks(ax, gains: np.ndarray) -> None:
+        from matplotlib.ticker import NullFormatter
+
+        ax.set_yticks(gains, [f"{g:g}" for g in gains])
+        ax.yaxis.set_minor_formatter(NullFormatter())
 
     @staticmethod
     def _boundary(ax, ds: xr.Dataset, law: str) -> None:
