@@ -8,9 +8,9 @@ import pydantic
 import pytest
 from click.testing import CliRunner
 
+from rigdyn import config_toml as config_toml_module
 from rigdyn.cli import cli
 from rigdyn.config import Config, load_toml
-from rigdyn import config_toml as config_toml_module
 from rigdyn.config_toml import config_toml, unit_of
 from rigdyn.scenarios import registry
 
