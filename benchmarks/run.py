@@ -29,7 +29,7 @@ Workloads (full size; ``--quick`` shrinks every one to seconds, for CI: nothing 
   W5  2-DOF drill-string with the delayed sliding-mode controller, 1000 members over (w_d, lambda),
       90 s at dt = 1 ms.
 
-``--maps`` times the parameter maps (map.rotor, map.drill_delay, map.drill_stick_slip,
+``--maps`` times the parameter maps (map.rotor, map.drill_delay, map.drill_stick_slip, map.wave_pendulum_rotation,
 map.pendulum_rotation) at their full sizes (targets: 10 minutes each on 2 cores) or, with ``--quick``,
 their quick variants (30 s), each in a fresh process from warm kernel caches, with its peak memory.
 
@@ -57,7 +57,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 WORKLOADS = ("W1", "W2", "W3", "W4", "W5")
-MAPS = ("map.rotor", "map.drill_delay", "map.drill_stick_slip", "map.pendulum_rotation")
+MAPS = ("map.rotor", "map.drill_delay", "map.drill_stick_slip", "map.pendulum_rotation", "map.wave_pendulum_rotation")
 MAP_TARGET_S = {"full": 600.0, "quick": 30.0}
 SIZES = {
     "full": {"W1": {"members": 1000, "steps": 100_000}, "W2": {"grid": 200, "periods": 100},
