@@ -187,7 +187,8 @@ def _history_figure(ds: xr.Dataset, start: float, title: str, *, zoom: tuple[flo
     plots.time_history(axes[0, 0], t, ds["top_speed"].values, ds["bit_speed"].values)
     axes[0, 0].set_title(title, fontsize=9)
     plots.phase_portrait(axes[0, 1], ds["twist"].values[settled], ds["bit_speed"].values[settled])
-    plots.spectrum(axes[1, 0], t[settled], ds["top_speed"].values[settled], label=r"$|\dot\theta_t(f)|$ [rad/s]", colour="k")
+    plots.spectrum(axes[1, 0], t[settled], ds["top_speed"].values[settled], label=r"$|\dot\theta_t(f)|$ [rad/s]",
+                   colour="k")
     plots.spectrum(axes[1, 1], t[settled], ds["bit_speed"].values[settled], label=r"$|\dot\theta_b(f)|$ [rad/s]")
     if zoom:
         plots.time_history(axes[2, 0], t, ds["top_speed"].values, ds["bit_speed"].values, t_range=zoom)
@@ -231,7 +232,8 @@ class OneDofStickSlip:
         setup = setup_of(self, ds)
         config = setup.config
         wob_kn = config.torque_law(config.wob_n).wob / 1000.0
-        return _history_figure(ds, config.window_start_s, setup.title("Fig. 4.3(b)", f"1-DOF model, W_b = {wob_kn:.4g} kN"))
+        title = setup.title("Fig. 4.3(b)", f"1-DOF model, W_b = {wob_kn:.4g} kN")
+        return _history_figure(ds, config.window_start_s, title)
 
 
 class TwoDofConfig(OpenLoopRunConfig):

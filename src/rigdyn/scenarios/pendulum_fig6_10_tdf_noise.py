@@ -122,6 +122,7 @@ class TdfNoise:
         setup = setup_of(self, ds)
         c = setup.config
         ramp = f"{c.high_frequency_hz:g} -> {c.low_frequency_hz:g} -> {c.high_frequency_hz:g} Hz"
+        runs = " vs ".join("uncontrolled" if name == "none" else str(name) for name in ds["controller"].values)
         return plot_cases(cases, setup.title("Fig. 6.10", f"rotation with {100 * c.noise_fraction:g} % noise, {ramp}, "
                                              f"A = {100 * c.amplitude_m:g} cm (realisation 0; "
-                                             f"{' vs '.join('uncontrolled' if c == 'none' else str(c) for c in ds['controller'].values)})"))
+                                             f"{runs})"))

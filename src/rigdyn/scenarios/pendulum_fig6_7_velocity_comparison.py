@@ -74,4 +74,5 @@ class VelocityComparisonInitiation:
         return out
 
     def plot(self, ds: xr.Dataset) -> Figure:
-        return plot_examples(ds, setup_of(self, ds).title("Fig. 6.7", "velocity-comparison initiation (trial 0 of each case)"))
+        return plot_examples(ds, setup_of(self, ds).title("Fig. 6.7",
+                                                          "velocity-comparison initiation (trial 0 of each case)"))

@@ -271,5 +271,6 @@ class TdfMaintenance:
         setup = setup_of(self, ds)
         c = setup.config
         ramp = f"{c.high_frequency_hz:g} -> {c.low_frequency_hz:g} -> {c.high_frequency_hz:g} Hz"
+        runs = " vs ".join("uncontrolled" if name == "none" else str(name) for name in ds["controller"].values)
         return plot_cases(cases, setup.title("Fig. 6.9", f"rotation under the frequency ramp {ramp} "
-                                             f"({' vs '.join('uncontrolled' if c == 'none' else str(c) for c in ds['controller'].values)})"))
+                                             f"({runs})"))

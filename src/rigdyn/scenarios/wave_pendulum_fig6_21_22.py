@@ -241,7 +241,8 @@ class WaveControlExample:
                 ax.set(xlabel=r"$\tau = \omega_n t$ [1]", ylabel=label)
                 ax.set_title(f"{run}: {what}", fontsize=9)
         fig.suptitle(setup.title(f"Fig. {self.figure}", f"p = {float(ds.attrs['p']):.4g}, "
-                                 f"k_nd = {ds.attrs['gain_nondimensional']:.4f}, gamma = {config.gamma:g}"), fontsize=10)
+                                 f"k_nd = {ds.attrs['gain_nondimensional']:.4f}, gamma = {config.gamma:g}"),
+                     fontsize=10)
         return fig
 
 

@@ -172,7 +172,8 @@ class SelectedFrequencies:
         setup = setup_of(self, ds)
         omega, density = ds["omega"].values, ds["normalised_density"].values
         for ax, scale, peak, name in ((left, 1.0, ds["periodogram_peak"].values[0],
-                                       setup.title("Fig. 6.13", f"full scale, Hs = {setup.config.significant_height_m:g} m")),
+                                       setup.title("Fig. 6.13",
+                                                   f"full scale, Hs = {setup.config.significant_height_m:g} m")),
                                       (right, factor, ds["rig_periodogram_peak"].values[0],
                                        setup.title("Fig. 6.14", f"scaled to the rig (frequencies x {factor:.4g})"))):
             ax.plot(scale * omega, density, color="tab:blue")

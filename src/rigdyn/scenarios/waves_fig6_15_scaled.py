@@ -125,7 +125,7 @@ class ScaledWaves:
         for ax, record in zip(axes, ds["elevation"].values):
             ax.plot(ds["time"], record, color="tab:green", lw=0.5)
             ax.set(xlabel=r"$\tau = \omega_n t$ [1]", ylabel="y = c Y [1]")
-        axes[0].set_title(setup_of(self, ds).title("Fig. 6.15", f"scaled waves, p = {ds.attrs['forcing_amplitude_p']:.4g}, "
-                                                   f"l = {ds.attrs['length_m']:g} m"), fontsize=10)
+        what = f"scaled waves, p = {ds.attrs['forcing_amplitude_p']:.4g}, l = {ds.attrs['length_m']:g} m"
+        axes[0].set_title(setup_of(self, ds).title("Fig. 6.15", what), fontsize=10)
         fig.tight_layout()
         return fig
