@@ -709,8 +709,9 @@ def _seed_state(seed, params, mode0, z0) -> _State:
     return _State(np.asarray(seed(params) if callable(seed) else seed, dtype=float), mode0, z0)
 
 
-def _run_range(task: tuple) -> list[dict]:
-    """Seed a range at its lead-in, continue through the lead-in, then record its own steps."""
+def _run_range(task: tuple, progress: Progress | None = None) -> list[dict]:
+    """Seed a range at its lead-in, continue through the lead-in, then record its own steps (each
+    counted on ``progress``)."""
     system, parameter, lead, values, seed, frequency, options, observables, mode0, z0 = task
     step = _Step.of(system, options, observables)
     steps = np.concatenate([lead, values])
@@ -722,6 +723,8 @@ def _run_range(task: tuple) -> list[dict]:
         r = _step(step, params, state, frequency, first_chunk)
         if i >= len(lead):
             out.append(r)
+            if progress is not None:
+                progress.update()
         if r["kind"] == ResponseKind.FAILED:  # nothing to continue from: reseed
             state = _seed_state(seed, params, mode0, z0)
             first_chunk = 0
@@ -759,8 +762,10 @@ def _warm_up(task: tuple) -> None:
 
 
 def _execute(tasks: list, workers: int) -> list[list[dict]]:
+    total = sum(len(t[3]) for t in tasks)  # the sweep steps recorded (lead-ins not counted)
     if workers <= 1 or len(tasks) == 1:
-        return [_run_range(t) for t in tasks]
+        with Progress("sweep", total, "step") as progress:
+            return [_run_range(t, progress) for t in tasks]
     # fork (where available) lets the workers inherit the integrator compiled here once, first
     methods = multiprocessing.get_all_start_methods()
     context = multiprocessing.get_context("fork" if "fork" in methods else None)
@@ -772,11 +777,11 @@ def _execute(tasks: list, workers: int) -> list[list[dict]]:
     # rebuilt as new objects in each worker and the integrator compiled again there (~10 s).
     payloads = [pickle.dumps(t) for t in tasks]
     with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context) as pool, \
-            Progress("sweep", len(tasks), "range") as progress:
-        futures = [pool.submit(_run_payload, p) for p in payloads]
+            Progress("sweep", total, "step") as progress:
+        futures = {pool.submit(_run_payload, p): len(t[3]) for p, t in zip(payloads, tasks)}
         for future in as_completed(futures):
             future.result()  # a failed range fails the sweep now, not after the others
-            progress.update()
+            progress.update(futures[future])  # a worker's steps are counted when its range is done
         return [f.result() for f in futures]
 
 
