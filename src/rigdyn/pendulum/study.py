@@ -38,6 +38,7 @@ from rigdyn.pendulum.waves import (
     running_rotation_number,
 )
 from rigdyn.waves import PHASE_STREAM, ScaledWave, elevation, table_6_1, table_6_1_wave
+from rigdyn.waves.scaling import AmplitudeRuleField, FrequencyTargetField, HeightRuleField
 
 __all__ = ["CASES", "ControlConfig", "CustomWaveCase", "WaveCaseConfig", "WaveStudyConfig", "case_job", "case_summary",
            "example_runs", "paired_gain", "run_study", "wave_case_chunk"]
@@ -106,13 +107,9 @@ class WaveCaseConfig(Config):
     duration_s: pydantic.PositiveFloat = 100.0  # rig time of each run
     step_s: pydantic.PositiveFloat = 1e-3  # fixed integration step (rig time)
     initial: Literal["random", "rotating", "rest"] = "random"  # initial state: random, rotating (0, 2) or at rest
-    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = pydantic.Field(
-        "upper_edge", description="amplitudes a_k from S at the band's upper edge (as printed), at its centre, "
-                                  "or from the band's energy")
-    frequency_target: Literal["dominant", "analytic_peak"] = pydantic.Field(
-        "dominant", description="frequency scaled to 2 w_n: the largest component, or the spectrum's analytic peak")
-    height: Literal["realised", "spectral", "nominal"] = pydantic.Field(
-        "realised", description="significant height set to p: realised, spectral (4 sqrt(m0)) or nominal (Hs)")
+    amplitude_rule: AmplitudeRuleField = "upper_edge"
+    frequency_target: FrequencyTargetField = "dominant"
+    height: HeightRuleField = "realised"
 
     @pydantic.model_validator(mode="after")
     def _step_fits(self) -> "WaveCaseConfig":
@@ -155,13 +152,9 @@ class WaveStudyConfig(Config):
     duration_s: pydantic.PositiveFloat = 100.0  # 100 s of rig time (tau2 = 601.7)
     step_s: pydantic.PositiveFloat = 1e-3  # fixed integration step (rig time)
     initial: Literal["random", "rotating", "rest"] = "random"  # initial state: random, rotating (0, 2) or at rest
-    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = pydantic.Field(
-        "upper_edge", description="amplitudes a_k from S at the band's upper edge (as printed), at its centre, "
-                                  "or from the band's energy")
-    frequency_target: Literal["dominant", "analytic_peak"] = pydantic.Field(
-        "dominant", description="frequency scaled to 2 w_n: the largest component, or the spectrum's analytic peak")
-    height: Literal["realised", "spectral", "nominal"] = pydantic.Field(
-        "realised", description="significant height set to p: realised, spectral (4 sqrt(m0)) or nominal (Hs)")
+    amplitude_rule: AmplitudeRuleField = "upper_edge"
+    frequency_target: FrequencyTargetField = "dominant"
+    height: HeightRuleField = "realised"
     examples: int = pydantic.Field(1, ge=0, le=20)  # members 0..examples-1 of each case, recorded
     record_every: int = pydantic.Field(100, ge=1)  # steps between recorded samples of the examples
     confidence: float = pydantic.Field(0.95, gt=0.0, lt=1.0)  # confidence level of the intervals [1]

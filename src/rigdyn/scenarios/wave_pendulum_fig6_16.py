@@ -27,6 +27,7 @@ from rigdyn.pendulum.waves import initial_states, member_phases, running_rotatio
 from rigdyn.scenarios.base import Quantity, provenance, setup_of
 from rigdyn.scenarios.registry import register
 from rigdyn.waves import PiersonMoskowitz, elevation, equal_energy, scale_to_rig, wave_components
+from rigdyn.waves.scaling import AmplitudeRuleField
 
 __all__ = ["WaveExcitedPendulum", "WaveExcitedPendulumConfig"]
 
@@ -40,9 +41,7 @@ class WaveExcitedPendulumConfig(Config):
     significant_height_m: pydantic.PositiveFloat = 0.47  # significant height Hs of the full-scale Pierson-Moskowitz sea
     cutoff_rad_s: pydantic.PositiveFloat = 10.0  # full-scale w_r (as in Fig. 6.12)
     components: int = pydantic.Field(5, ge=1, le=1000)  # number of wave components r
-    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = pydantic.Field(
-        "upper_edge", description="amplitudes a_k from S at the band's upper edge (as printed), at its centre, "
-                                  "or from the band's energy")
+    amplitude_rule: AmplitudeRuleField = "upper_edge"
     length_m: pydantic.PositiveFloat = 0.271  # pendulum length l
     forcing_amplitude: pydantic.PositiveFloat | None = None  # p; None: Hs / l
     gamma: pydantic.NonNegativeFloat = 0.01  # nondimensional damping gamma = c / (m w_n) [1]

@@ -7,7 +7,6 @@ sum a_k^2 / 2 that the discrete spectrum promises, within the ensemble's samplin
 
 from __future__ import annotations
 
-from typing import Literal
 
 import numpy as np
 import pydantic
@@ -26,6 +25,7 @@ from rigdyn.waves import (
     synthesise,
     wave_components,
 )
+from rigdyn.waves.scaling import AmplitudeRuleField
 
 # Eq. 6.12-6.13 evaluated for Hs = 0.95 m, w_r = 5 rad/s, r = 5 (spec waves.md, 4 decimals).
 CHECK_FREQUENCIES = (1.2057, 1.3871, 1.6034, 1.9656, 5.0000)  # rad/s
@@ -39,9 +39,7 @@ class RealisationsConfig(Config):
     significant_height_m: pydantic.PositiveFloat = 0.95  # significant height Hs of the Pierson-Moskowitz sea
     cutoff_rad_s: pydantic.PositiveFloat = 5.0  # cut-off frequency w_r of the equal-energy components
     components: int = pydantic.Field(5, ge=1, le=10_000)  # number of wave components r
-    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = pydantic.Field(
-        "upper_edge", description="amplitudes a_k from S at the band's upper edge (as printed), at its centre, "
-                                  "or from the band's energy")
+    amplitude_rule: AmplitudeRuleField = "upper_edge"
     realisations: int = pydantic.Field(5, ge=1, le=1000)  # realisations drawn as time histories
     duration_s: pydantic.PositiveFloat = 100.0  # length of each drawn record
     step_s: pydantic.PositiveFloat = 0.01  # sampling step of the records

@@ -30,6 +30,7 @@ from rigdyn.waves import (
     scale_to_rig,
     wave_components,
 )
+from rigdyn.waves.scaling import AmplitudeRuleField, FrequencyTargetField
 
 THESIS_PEAK = 1.1937  # rad/s, Fig. 6.13
 THESIS_SCALED_PEAK = 12.0625  # rad/s, Fig. 6.14
@@ -50,11 +51,8 @@ class SelectedFrequenciesConfig(Config):
     significant_height_m: pydantic.PositiveFloat = 0.95  # significant height Hs of the Pierson-Moskowitz sea
     cutoff_rad_s: pydantic.PositiveFloat = 5.0  # cut-off frequency w_r of the equal-energy components
     components: int = pydantic.Field(5, ge=1, le=10_000)  # number of wave components r
-    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = pydantic.Field(
-        "upper_edge", description="amplitudes a_k from S at the band's upper edge (as printed), at its centre, "
-                                  "or from the band's energy")
-    frequency_target: Literal["dominant", "analytic_peak"] = pydantic.Field(
-        "dominant", description="frequency scaled to 2 w_n: the largest component, or the spectrum's analytic peak")
+    amplitude_rule: AmplitudeRuleField = "upper_edge"
+    frequency_target: FrequencyTargetField = "dominant"
     length_m: pydantic.PositiveFloat = 0.271  # pendulum length l of the scaling
     record_duration_s: pydantic.PositiveFloat = 100.0  # length of each record whose periodogram peak is taken
     sample_interval_s: pydantic.PositiveFloat = 0.01  # sampling step of the records

@@ -8,7 +8,6 @@ caption's "w_peak = 12.06" is, as in Fig. 6.14, the periodogram bin of a 100 s r
 
 from __future__ import annotations
 
-from typing import Literal
 
 import numpy as np
 import pydantic
@@ -30,6 +29,7 @@ from rigdyn.waves import (
     synthesise,
     wave_components,
 )
+from rigdyn.waves.scaling import AmplitudeRuleField, FrequencyTargetField, HeightRuleField
 
 THESIS_PEAK = 12.06  # rad/s, caption of Fig. 6.15
 PRINTED_UNIT = 0.01  # rad/s
@@ -42,15 +42,11 @@ class ScaledWavesConfig(Config):
     significant_height_m: pydantic.PositiveFloat = 0.95  # significant height Hs of the Pierson-Moskowitz sea
     cutoff_rad_s: pydantic.PositiveFloat = 5.0  # cut-off frequency w_r of the equal-energy components
     components: int = pydantic.Field(5, ge=1, le=10_000)  # number of wave components r
-    amplitude_rule: Literal["upper_edge", "midpoint", "band_energy"] = pydantic.Field(
-        "upper_edge", description="amplitudes a_k from S at the band's upper edge (as printed), at its centre, "
-                                  "or from the band's energy")
+    amplitude_rule: AmplitudeRuleField = "upper_edge"
     length_m: pydantic.PositiveFloat = 0.271  # pendulum length l of the scaling
     forcing_amplitude: pydantic.PositiveFloat | None = None  # None: Hs / l
-    frequency_target: Literal["dominant", "analytic_peak"] = pydantic.Field(
-        "dominant", description="frequency scaled to 2 w_n: the largest component, or the spectrum's analytic peak")
-    height: Literal["realised", "spectral", "nominal"] = pydantic.Field(
-        "realised", description="significant height scaled to p: realised, spectral (4 sqrt(m0)) or nominal (Hs)")
+    frequency_target: FrequencyTargetField = "dominant"
+    height: HeightRuleField = "realised"
     realisations: int = pydantic.Field(5, ge=1, le=1000)  # realisations drawn
     rig_duration_s: pydantic.PositiveFloat = 100.0  # rig time of each record
     rig_step_s: pydantic.PositiveFloat = 0.01  # sampling step of the records (rig time)

@@ -13,16 +13,18 @@ import dataclasses
 import io
 import math
 from importlib import resources
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
+import pydantic
 
 from rigdyn.errors import ConfigError
 from rigdyn.waves.discretise import equal_energy
 from rigdyn.waves.spectra import G, PiersonMoskowitz, Spectrum
 from rigdyn.waves.synthesis import AmplitudeRule, WaveComponents, wave_components
 
-__all__ = ["RIG_LENGTH", "FrequencyTarget", "HeightRule", "ScaledWave", "Table61Case",
+__all__ = ["RIG_LENGTH", "AmplitudeRuleField", "FrequencyTarget", "FrequencyTargetField", "HeightRule",
+           "HeightRuleField", "ScaledWave", "Table61Case",
            "natural_frequency", "scale_to_rig", "table_6_1", "table_6_1_wave"]
 
 RIG_LENGTH = 0.271
@@ -30,6 +32,16 @@ RIG_LENGTH = 0.271
 
 FrequencyTarget = Literal["dominant", "analytic_peak"]
 HeightRule = Literal["realised", "spectral", "nominal"]
+
+# The three readings of the wave construction as config fields, with what each value means, for
+# every config that builds a wave: ``amplitude_rule: AmplitudeRuleField = "upper_edge"``.
+AmplitudeRuleField = Annotated[AmplitudeRule, pydantic.Field(
+    description="amplitudes a_k from S at the band's upper edge (as printed), at its centre, or from the band's "
+                "energy")]
+FrequencyTargetField = Annotated[FrequencyTarget, pydantic.Field(
+    description="frequency scaled to 2 w_n: the largest component, or the spectrum's analytic peak")]
+HeightRuleField = Annotated[HeightRule, pydantic.Field(
+    description="significant height set to p: realised, spectral (4 sqrt(m0)) or nominal (Hs)")]
 
 
 def natural_frequency(length: float = RIG_LENGTH, g: float = G) -> float:
