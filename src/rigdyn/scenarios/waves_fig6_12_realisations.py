@@ -7,7 +7,6 @@ sum a_k^2 / 2 that the discrete spectrum promises, within the ensemble's samplin
 
 from __future__ import annotations
 
-
 import numpy as np
 import pydantic
 import xarray as xr

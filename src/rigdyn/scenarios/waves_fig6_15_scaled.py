@@ -8,7 +8,6 @@ caption's "w_peak = 12.06" is, as in Fig. 6.14, the periodogram bin of a 100 s r
 
 from __future__ import annotations
 
-
 import numpy as np
 import pydantic
 import xarray as xr
