@@ -1,8 +1,9 @@
 """Every scenario figure drawn from its quick-run Dataset: units on the axes, titles inside the figure, and
 titles that follow the configuration the Dataset was made with.
 
-The Datasets are the NetCDF files of the quick reproduce (``rigdyn-out/quick``, or ``RIGDYN_QUICK_OUT``);
-a scenario whose file is missing is skipped.
+The Datasets are the NetCDF files of the quick reproduce (``rigdyn-out/quick``, or ``RIGDYN_QUICK_OUT``),
+which the session's ``quick_run`` fixture makes first; a scenario whose file is missing (it failed) is
+skipped.
 """
 
 from __future__ import annotations
@@ -24,6 +25,11 @@ ROOT = Path(__file__).resolve().parents[1]
 QUICK = Path(os.environ.get("RIGDYN_QUICK_OUT", ROOT / "rigdyn-out" / "quick"))
 UNIT = re.compile(r"\[[^\]]+\]")  # a bracketed unit: [rad/s], [1]
 THESIS_NAME = re.compile(r"\b(Figs?|Tables?)\.? ?\d")  # "Fig. 4.8", "Figs 6.16", "Table 4.2"
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _quick_datasets(quick_run) -> None:
+    """The quick reproduce runs (once per session) before any figure is drawn from its files."""
 
 
 def _dataset(id_: str) -> xr.Dataset:

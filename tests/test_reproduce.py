@@ -1,9 +1,6 @@
 """Every registered scenario through `rigdyn reproduce`: verdicts as expected, none by construction.
 
-The quick run (the reduced sizes of CI) is made once per test session into ``rigdyn-out/quick``
-(``RIGDYN_QUICK_OUT`` names another folder; a folder that already holds a summary.json of a quick run is
-reused, which is for working on the checks, not for CI). The full run, for the slow suite, goes to
-``rigdyn-out/full`` (``RIGDYN_FULL_OUT``).
+The runs are the session fixtures ``quick_run`` and ``full_run`` of ``tests/conftest.py``.
 
 A changed verdict fails ``test_verdicts_are_the_expected_ones`` with one line per quantity. After a
 deliberate change, record the new expectations with ``python3 dev.py verdicts`` (and ``--full``) and
@@ -13,9 +10,7 @@ commit them with the change.
 from __future__ import annotations
 
 import json
-import os
 import subprocess
-import sys
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -25,32 +20,6 @@ import xarray as xr
 
 from rigdyn.report.verdicts import differences, expected_verdicts, verdicts
 from rigdyn.scenarios import registry
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _reproduce(out: Path, *args: str) -> dict:
-    summary = out / "summary.json"
-    if summary.is_file() and json.loads(summary.read_text())["quick"] == ("--quick" in args) \
-            and os.environ.get("RIGDYN_REUSE_RUN"):
-        return json.loads(summary.read_text())
-    done = subprocess.run([sys.executable, "-m", "rigdyn", "reproduce", *args, "--out", str(out)],
-                          cwd=ROOT, capture_output=True, text=True)
-    sys.stdout.write(done.stdout[-4000:])
-    assert summary.is_file(), f"rigdyn reproduce wrote no summary.json:\n{done.stderr[-4000:]}"
-    return json.loads(summary.read_text())
-
-
-@pytest.fixture(scope="session")
-def quick_run() -> tuple[Path, dict]:
-    out = Path(os.environ.get("RIGDYN_QUICK_OUT", ROOT / "rigdyn-out" / "quick"))
-    return out, _reproduce(out, "--quick")
-
-
-@pytest.fixture(scope="session")
-def full_run() -> tuple[Path, dict]:
-    out = Path(os.environ.get("RIGDYN_FULL_OUT", ROOT / "rigdyn-out" / "full"))
-    return out, _reproduce(out)
 
 
 def test_every_registered_scenario_finishes(quick_run) -> None:
