@@ -1,0 +1,201 @@
+"""Periodic orbits, monodromy with saltation matrices, and continuation, checked on systems with
+closed forms: the harmonically forced linear oscillator with a rigid stop, the bouncing ball on a
+vibrating table, and a Duffing oscillator's fold."""
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+import pytest
+
+from rigdyn import Guard, Mode, Params, System, Variable, solve
+from rigdyn.analysis.continuation import (
+    continue_orbit,
+    floquet_multipliers,
+    monodromy,
+    periodic_orbit,
+)
+from rigdyn.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class ImpactParams(Params):
+    zeta: float = 0.1  # damping ratio [1]
+    a: float = 0.2  # forcing amplitude [m]
+    w: float = 0.8  # forcing frequency [rad/s]
+    d: float = 1.0  # position of the stop [m]
+    r: float = 0.8  # coefficient of restitution [1]
+
+
+@numba.njit
+def forced(t, x, u, p, dx):  # x'' + 2 zeta x' + x = a cos(w t)
+    dx[0] = x[1]
+    dx[1] = -2.0 * p[0] * x[1] - x[0] + p[1] * np.cos(p[2] * t)
+
+
+@numba.njit
+def gap(t, x, u, z, p):
+    return p[3] - x[0]
+
+
+@numba.njit
+def rebound(t, x, u, z, p):
+    x[1] = -p[4] * x[1]
+
+
+def oscillator(**values) -> System:
+    return System("impact_oscillator", (Variable("x", "m"), Variable("v", "m/s")), ImpactParams(**values),
+                  modes=(Mode("free", forced),), guards=(Guard("impact", gap, direction=-1, reset=rebound),))
+
+
+def harmonic_response(zeta, a, w):
+    """x(0), v(0) of the periodic response a Re(e^{i w t} / (1 - w^2 + 2 i zeta w))."""
+    c = a / (1 - w**2 + 2j * zeta * w)
+    return np.array([c.real, (1j * w * c).real])
+
+
+def relative_max(a, b):
+    return np.max(np.abs(a - b)) / np.max(np.abs(b))
+
+
+def flow_jacobian(system, x0, t_span, h=1e-5):
+    """Central differences of the event-accurate flow (tight tolerances: noise ~ 1e-12 / h)."""
+    def flow(x):
+        return solve(system, x, t_span, save_at=[t_span[1]], rtol=1e-12, atol=1e-14, event_tol=1e-14).x[-1]
+    return np.column_stack([(flow(x0 + h * e) - flow(x0 - h * e)) / (2 * h) for e in np.eye(len(x0))])
+
+
+def test_no_impact_orbit_is_the_harmonic_response_with_the_linear_multipliers():
+    zeta, a, w = 0.1, 0.2, 0.8
+    T = 2 * np.pi / w
+    orbit = periodic_orbit(oscillator(zeta=zeta, a=a, w=w), [0.0, 0.0], T)
+    assert orbit.converged and orbit.n_events == 0
+    np.testing.assert_allclose(orbit.x0, harmonic_response(zeta, a, w), atol=1e-9)
+    lam = np.linalg.eigvals(np.array([[0.0, 1.0], [-1.0, -2 * zeta]]))
+    expected = floquet_multipliers(np.diag(np.exp(lam * T)))
+    assert np.max(np.abs(np.sort_complex(orbit.multipliers) - np.sort_complex(expected))) < 1e-9
+    assert orbit.stable
+    # the clearance of the stop is d minus the response amplitude
+    amplitude = a / np.hypot(1 - w**2, 2 * zeta * w)
+    assert abs(orbit.min_clearance - (1.0 - amplitude)) < 1e-9
+
+
+def test_monodromy_with_saltation_matches_finite_differences_on_an_impacting_orbit():
+    system = oscillator(zeta=0.1, a=0.6, w=0.8, d=1.0, r=0.8)
+    T = 2 * np.pi / 0.8
+    settled = solve(system, [0.0, 0.0], (0.0, 100 * T), save_at=[100 * T]).x[-1]
+    orbit = periodic_orbit(system, settled, T)
+    assert orbit.converged and orbit.n_events == 1 and orbit.residual < 1e-10
+    m, _ = monodromy(system, orbit.x0, T)
+    error = relative_max(m, flow_jacobian(system, orbit.x0, (0.0, T)))
+    assert error < 1e-6, error
+    # without the saltation the product of the segment flows is wrong by O(1)
+    assert relative_max(m, np.eye(2)) > 0.1
+    # a flow with two impacts per period, from a point off the orbit
+    system2 = oscillator(zeta=0.1, a=1.0, w=0.8, d=0.5, r=0.8)
+    x0 = np.array([-0.3, -0.55])
+    m2, sol = monodromy(system2, x0, T)
+    assert sol.event_t.size == 2
+    assert relative_max(m2, flow_jacobian(system2, x0, (0.0, T))) < 1e-6
+
+
+@dataclass(frozen=True)
+class TableParams(Params):
+    gravity: float = 9.81  # [m/s^2]
+    restitution: float = 0.5  # [1]
+    amplitude: float = 0.02  # table displacement amplitude [m]
+    omega: float = 2 * np.pi * 5.0  # table angular frequency [rad/s]
+
+
+@numba.njit
+def flight(t, x, u, p, dx):
+    dx[0] = x[1]
+    dx[1] = -p[0]
+
+
+@numba.njit
+def above_table(t, x, u, z, p):
+    return x[0] - p[2] * np.sin(p[3] * t)
+
+
+@numba.njit
+def table_bounce(t, x, u, z, p):
+    x[1] = -p[1] * x[1] + (1.0 + p[1]) * p[2] * p[3] * np.cos(p[3] * t)
+
+
+def test_bouncing_ball_on_a_vibrating_table_time_dependent_guard_and_reset():
+    p = TableParams()
+    ball = System("table_ball", (Variable("height", "m"), Variable("velocity", "m/s")), p,
+                  modes=(Mode("flight", flight),),
+                  guards=(Guard("impact", above_table, direction=-1, reset=table_bounce),))
+    T = 2 * np.pi / p.omega
+    # period-1 orbit: flight time T, impact at phase phi with cos(phi) = g T (1 - r) / (2 (1 + r) A omega)
+    phi = np.arccos(p.gravity * T * (1 - p.restitution) / (2 * (1 + p.restitution) * p.amplitude * p.omega))
+    t0 = phi / p.omega + T / 2  # the apex
+    apex = np.array([p.amplitude * np.sin(phi) + p.gravity * T**2 / 8, 0.0])
+    orbit = periodic_orbit(ball, apex + [1e-4, 1e-3], T, t0=t0)
+    assert orbit.converged and orbit.n_events == 1
+    np.testing.assert_allclose(orbit.x0, apex, atol=1e-10)
+    m, _ = monodromy(ball, orbit.x0, T, t0=t0)
+    assert relative_max(m, flow_jacobian(ball, orbit.x0, (t0, t0 + T), h=1e-6)) < 1e-6
+    # a moving table makes the multipliers differ from those of a fixed one (r and r)
+    assert abs(np.prod(orbit.multipliers) - p.restitution**2) < 1e-7  # det S = r^2 (relative velocity scaled by -r)
+    assert np.max(np.abs(orbit.multipliers - p.restitution)) > 1e-3
+
+
+def test_continuation_in_the_amplitude_locates_the_grazing():
+    zeta, w, d = 0.1, 0.8, 1.0
+    system = oscillator(zeta=zeta, a=0.2, w=w, d=d)
+    branch = continue_orbit(system, [0.0, 0.0], "a", period=2 * np.pi / w, bounds=(0.1, 0.5), step=0.05,
+                            unit="m")
+    a_graze = d * np.sqrt((1 - w**2) ** 2 + (2 * zeta * w) ** 2)
+    assert len(branch.grazings) == 1
+    graze = branch.grazings[0]
+    assert abs(graze.parameter - a_graze) < 1e-6, graze.parameter - a_graze
+    assert graze.events_before == 0 and graze.orbit.min_clearance < 1e-9
+    n_events = np.array([o.n_events for o in branch.orbits])
+    assert np.all(n_events[branch.parameter < a_graze] == 0) and np.all(n_events[branch.parameter > a_graze] == 1)
+    assert not branch.folds
+    ds = branch.to_xarray()
+    assert ds["a"].attrs["units"] == "m" and ds["period"].attrs["units"] == "s"
+    assert ds["grazing_a"].values[0] == pytest.approx(a_graze, abs=1e-6)
+    assert all("units" in ds[v].attrs and "long_name" in ds[v].attrs for v in ds.variables)
+
+
+@dataclass(frozen=True)
+class DuffingParams(Params):
+    zeta: float = 0.05  # damping ratio [1]
+    beta: float = 0.1  # cubic stiffness [1/m^2]
+    a: float = 0.2  # forcing amplitude [m]
+    w: float = 1.0  # forcing frequency [rad/s]
+
+
+@numba.njit
+def duffing(t, x, u, p, dx):  # x'' + 2 zeta x' + x + beta x^3 = a cos(w t)
+    dx[0] = x[1]
+    dx[1] = -2.0 * p[0] * x[1] - x[0] - p[1] * x[0] ** 3 + p[2] * np.cos(p[3] * t)
+
+
+def test_continuation_in_frequency_finds_the_folds_of_a_hardening_duffing_oscillator():
+    system = System("duffing", (Variable("x", "m"), Variable("v", "m/s")), DuffingParams(w=0.9),
+                    modes=(Mode("smooth", duffing),))
+    branch = continue_orbit(system, [0.0, 0.0], "w", period=lambda s: 2 * np.pi / s.params.w,
+                            bounds=(0.8, 1.6), step=0.05, max_step=0.2, unit="rad/s", max_points=120)
+    assert len(branch.folds) == 2, branch.stop_reason
+    for fold in branch.folds:
+        largest = np.max(fold.orbit.multipliers.real)
+        assert abs(largest - 1.0) < 1e-4, largest
+    upper, lower = sorted(f.parameter for f in branch.folds)[::-1]
+    assert upper > lower  # the hysteresis loop: the upper fold at the larger frequency
+    # between the folds the middle branch is unstable, the outer ones stable
+    stable = np.array([o.stable for o in branch.orbits])
+    assert stable[0] and stable[-1] and not stable.all()
+
+
+def test_bad_input_names_the_field():
+    with pytest.raises(ConfigError, match="parameter"):
+        continue_orbit(oscillator(), [0.0, 0.0], "stiffness", period=1.0, bounds=(0.0, 1.0))
+    with pytest.raises(ConfigError, match="bounds"):
+        continue_orbit(oscillator(), [0.0, 0.0], "a", period=1.0, bounds=(0.5, 1.0))
+    with pytest.raises(ConfigError, match="period"):
+        periodic_orbit(oscillator(), [0.0, 0.0], 0.0)
