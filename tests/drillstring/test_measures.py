@@ -42,3 +42,17 @@ def test_constant_amplitude_spread():
     assert measures.cycle_amplitude_spread(t, np.sin(2 * np.pi * t / 2.0), 0, 50, 2.0) < 1e-3
     growing = (1 + 0.01 * t) * np.sin(2 * np.pi * t / 2.0)
     assert measures.cycle_amplitude_spread(t, growing, 0, 50, 2.0) > 0.2
+
+
+def test_deviation_growth_is_the_exponential_rate_and_the_second_half_rms() -> None:
+    from rigdyn.drillstring.measures import deviation_growth
+
+    t = np.linspace(0.0, 100.0, 100_001)
+    decaying = 0.02 * np.exp(-0.03 * t) * np.sin(3.0 * t)
+    rate, rms = deviation_growth(t, decaying, 20.0, 100.0)
+    assert rate == pytest.approx(-0.03, abs=2e-4)  # the sine's RMS over each half is amplitude / sqrt(2)
+    second = (t >= 60.0) & (t <= 100.0)
+    assert rms == pytest.approx(np.sqrt(np.mean(decaying[second] ** 2)), rel=1e-12)
+    cycle = 0.5 * np.sin(3.0 * t)  # a limit cycle: no growth, its RMS
+    rate, rms = deviation_growth(t, cycle, 20.0, 100.0)
+    assert abs(rate) < 1e-3 and rms == pytest.approx(0.5 / np.sqrt(2), rel=5e-3)  # 40 s: not whole periods

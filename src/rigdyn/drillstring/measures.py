@@ -4,11 +4,13 @@ Everything takes times [s] and signals in SI (bit speed [rad/s], torque [N m]) o
 [t_start, t_end] and builds on :mod:`rigdyn.analysis` (spectra, value ranges). The thesis' measures
 (dominant frequency, maximum bit speed, stick duration) sit beside the ones a drilling engineer
 expects: stick fraction, settling time, limit-cycle amplitude and frequency, vibration reduction
-1 - A_c / A_un and the severity index (max - min) / (2 mean) of the bit speed.
+1 - A_c / A_un, the severity index (max - min) / (2 mean) of the bit speed, and the growth of a
+deviation from steady drilling.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -116,6 +118,18 @@ def severity_index(t, bit_speed, t_start: float = -np.inf, t_end: float = np.inf
     if mean <= 0:
         raise ConfigError("bit_speed", f"mean {mean}", "a bit that turns on average (mean > 0)")
     return float((np.max(xw) - np.min(xw)) / (2 * mean))
+
+
+def deviation_growth(t, deviation, t_start: float, t_end: float) -> tuple[float, float]:
+    """How a deviation from an equilibrium develops over [t_start, t_end] [s]: the growth rate [1/s] of
+    its RMS from the window's first half to its second, ln(RMS_2 / RMS_1) / (half the window), and the
+    RMS over the second half (in the deviation's unit). A decaying linear mode gives its decay rate; a
+    limit cycle about 0 with its RMS."""
+    middle = 0.5 * (t_start + t_end)
+    _, first = _window(t, deviation, t_start, middle)
+    _, second = _window(t, deviation, middle, t_end)
+    rms = [max(float(np.sqrt(np.mean(np.asarray(v, dtype=float) ** 2))), 1e-300) for v in (first, second)]
+    return math.log(rms[1] / rms[0]) / (middle - t_start), rms[1]
 
 
 def vibration_reduction(t, bit_speed, uncontrolled: tuple[float, float], controlled: tuple[float, float]) -> float:

@@ -178,13 +178,10 @@ def run_points(config: DelayChartConfig, values: dict[str, np.ndarray], members:
         out["status"][i] = float(sol.status)
         # top and bit speed together: a top-drive mode (fast, stiff loops) barely reaches the bit
         deviation = np.hypot(sol.x[:, 0] - config.target_speed_rad_s, wb - config.target_speed_rad_s)
-        first = (ts >= start) & (ts < middle)
-        second = (ts >= middle) & (ts <= end)
         complete = ts[-1] >= end - 1e-9
-        out["growth_rate"][i] = (math.log(_rms(deviation[second]) / _rms(deviation[first])) / (middle - start)
-                                 if complete else math.nan)
-        out["deviation_rms"][i] = _rms(deviation[second]) if complete else math.nan
-        out["bit_speed_range"][i] = float(np.ptp(wb[second])) if complete else math.nan
+        out["growth_rate"][i], out["deviation_rms"][i] = (measures.deviation_growth(ts, deviation, start, end)
+                                                          if complete else (math.nan, math.nan))
+        out["bit_speed_range"][i] = measures.peak_to_peak(ts, wb, middle, end) if complete else math.nan
         try:
             out["frequency"][i] = measures.bit_speed_frequency(ts, wb, middle, end) if complete else math.nan
         except ValueError:  # no oscillation left to measure
@@ -205,10 +202,6 @@ def simulated_growth(ds: xr.Dataset, law: str) -> np.ndarray:
     growth, rms = ds[f"growth_rate_{law}"].values, ds[f"deviation_rms_{law}"].values
     settles = (growth < -SETTLING_RATE) & (rms < LIMIT_CYCLE_RMS * offset) | (rms < 1e-9)
     return ~settles | (ds[f"status_{law}"].values != 0)
-
-
-def _rms(values: np.ndarray) -> float:
-    return max(float(np.sqrt(np.mean(values ** 2))), 1e-300)
 
 
 def linear_chart(config: DelayChartConfig, law: str) -> tuple[np.ndarray, np.ndarray, list[list[float]]]:

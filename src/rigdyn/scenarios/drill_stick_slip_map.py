@@ -122,7 +122,6 @@ def _one_run(config: StickSlipMapConfig, plant: TwoDofParams, torque: float, fro
     if sol.t[-1] < end - 1e-9:
         return out
     ts, wb = sol.t, sol.x[:, 2]
-    middle = 0.5 * (start + end)
     out["stick_fraction"] = measures.stick_stats(ts, sol.mode == STICK, start, end).fraction
     out["severity"] = measures.severity_index(ts, wb, start, end)
     try:
@@ -130,11 +129,7 @@ def _one_run(config: StickSlipMapConfig, plant: TwoDofParams, torque: float, fro
     except ValueError:  # steady drilling: nothing oscillates
         out["frequency"] = math.nan
     if state is not None:
-        deviation = wb - state[2]
-        first, second = (ts >= start) & (ts < middle), (ts >= middle) & (ts <= end)
-        rms = lambda v: max(float(np.sqrt(np.mean(v ** 2))), 1e-300)  # noqa: E731
-        out["growth_rate"] = math.log(rms(deviation[second]) / rms(deviation[first])) / (middle - start)
-        out["deviation_rms"] = rms(deviation[second])
+        out["growth_rate"], out["deviation_rms"] = measures.deviation_growth(ts, wb - state[2], start, end)
     return out
 
 
