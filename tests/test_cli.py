@@ -216,7 +216,7 @@ def test_run_uses_the_users_config(tmp_path: Path) -> None:
     # the thesis number is for rate 1/s: another setup is not judged against it
     assert half_life["ok"] is None and half_life["thesis"] is None
     assert entry["setup"] == "your configuration" and entry["changed"] == ["rate", "solver.samples"]
-    assert "test.decay: your configuration (changed rate, solver.samples): 2 quantities, not compared" in result.stdout
+    assert "test.decay: your configuration (changed rate, solver.samples): 2 quantities not compared" in result.stdout
     page = (tmp_path / "out" / "report.html").read_text()
     assert "Your configuration: changed rate, solver.samples." in page
     with xr.open_dataset(tmp_path / "out" / "test.decay.nc", engine="h5netcdf") as ds:

@@ -141,3 +141,13 @@ def test_write_html_embeds_the_pngs_beside_it(tmp_path: Path) -> None:
 def test_html_says_which_sizes_were_run(quick: bool) -> None:
     page = render_html(build_summary({}, quick=quick), {})
     assert ("quick (reduced sizes)" in page) is quick
+
+
+def test_a_changed_config_keeps_the_comparisons_of_the_setup_it_selects() -> None:
+    own = Quantity(77.82, 87.77, "rad/s", 0.64, basis="predicted", tolerance_reason="the rig's step",
+                   explanation="a model limit", of_config=True)
+    entry = scenario_entry("Rotor", 1.0, {"experiment_no_impact_to_rad_s": own, "offset_m": OFF},
+                           changed=["experiment"])
+    kept, dropped = entry["quantities"]["experiment_no_impact_to_rad_s"], entry["quantities"]["offset_m"]
+    assert kept["thesis"] == 77.82 and kept["ok"] is False and kept["of_config"] is True
+    assert dropped["thesis"] is None and dropped["ok"] is None

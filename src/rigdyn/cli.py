@@ -447,8 +447,12 @@ def _result_line(id_: str, entry: dict[str, Any], out: Path) -> str:
     from rigdyn.report.summary import verdict_counts
 
     if entry.get("changed"):
-        return (f"{id_}: your configuration (changed {', '.join(entry['changed'])}): {len(entry['quantities'])} "
-                f"quantities, not compared with the thesis ({entry['seconds']:.1f} s)")
+        compared = {k: q for k, q in entry["quantities"].items() if q.get("of_config")}
+        line = (f"{id_}: your configuration (changed {', '.join(entry['changed'])}): "
+                f"{len(entry['quantities']) - len(compared)} quantities not compared with the thesis")
+        if compared:
+            line += f"; of the setup it selects: {_counts_line(verdict_counts({id_: {'quantities': compared}}))}"
+        return f"{line} ({entry['seconds']:.1f} s)"
     return f"{id_}: {_counts_line(verdict_counts({id_: entry}))} ({entry['seconds']:.1f} s)"
 
 

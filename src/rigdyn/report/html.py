@@ -168,8 +168,10 @@ def _overview(scenarios: Mapping[str, Any]) -> str:
 def _section(id_: str, entry: Mapping[str, Any], png: bytes | None) -> str:
     parts = [f'<h2 id="{_e(id_)}">{_e(id_)}: {_e(entry["title"])}</h2>']
     if entry.get("changed"):
+        selected = any(q.get("of_config") for q in entry["quantities"].values())
         parts.append(f'<p class="setup">Your configuration: changed {_e(", ".join(entry["changed"]))}. The thesis '
-                     "numbers belong to the thesis setup, so none is shown or compared here.</p>")
+                     "numbers of the default setup are not shown or compared here"
+                     + ("; those of the thesis setup this configuration selects are." if selected else ".") + "</p>")
     stamp = [entry.get("created", ""), f"commit {entry['git_sha'][:12]}" if entry.get("git_sha") else "",
              f"config {entry['config_hash'][:12]}" if entry.get("config_hash") else ""]
     if any(stamp):

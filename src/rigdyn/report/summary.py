@@ -67,6 +67,8 @@ def quantity_entry(quantity: Quantity) -> dict[str, Any]:
     }
     if quantity.claim is not None:
         entry["claim"] = quantity.claim
+    if quantity.of_config:
+        entry["of_config"] = True
     return entry
 
 
@@ -117,7 +119,8 @@ def scenario_entry(
     changed : sequence of str
         The fields in which ``config`` differs from the scenario's thesis setup (or its quick sizes,
         for a quick run). With any, the entry is ``"setup": "your configuration"``: the thesis numbers
-        belong to another setup, so each quantity is written without them and without a verdict.
+        belong to another setup, so each quantity is written without them and without a verdict, except
+        those whose thesis number is of the setup the config selects (``of_config``).
 
     Returns
     -------
@@ -126,8 +129,8 @@ def scenario_entry(
         ``config_hash``, in a git checkout ``git_sha``, with changes ``changed``, when failed ``error``.
     """
     entries = {name: quantity_entry(q) for name, q in (quantities or {}).items()}
-    if changed:
-        entries = {name: _own_setup(q) for name, q in entries.items()}
+    if changed:  # a quantity whose thesis number is of the setup this config selects stays compared
+        entries = {name: q if q.get("of_config") else _own_setup(q) for name, q in entries.items()}
     entry: dict[str, Any] = {
         "title": title,
         "seconds": round(float(seconds), 3),

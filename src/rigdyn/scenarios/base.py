@@ -113,6 +113,11 @@ class Quantity:
         not judged, or why it does not hold (a known thesis inconsistency, a reading, a model limit).
         Required for ``"calibrated"``, ``"not comparable"`` and ``"reported"``; a quantity that does not
         hold and has none is reported as ``"unexplained"``.
+    of_config : bool
+        True when ``thesis`` belongs to the setup the run's own config selects (a Table 5.1 experiment
+        named in the config), so that the comparison stays when the config is a user's; False (default):
+        the thesis number is of the scenario's default setup, and a run of another configuration reports
+        the quantity without it.
     """
 
     thesis: float | None
@@ -124,6 +129,7 @@ class Quantity:
     basis: Basis = dataclasses.field(default=None, kw_only=True)  # type: ignore[assignment]
     tolerance_reason: str | None = dataclasses.field(default=None, kw_only=True)
     explanation: str | None = dataclasses.field(default=None, kw_only=True)
+    of_config: bool = dataclasses.field(default=False, kw_only=True)
 
     def __post_init__(self) -> None:
         # Frozen: normalise numpy scalars to Python types so that JSON and comparisons are plain.

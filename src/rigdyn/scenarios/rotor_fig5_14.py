@@ -222,7 +222,7 @@ def experiment_quantities(config, omega: np.ndarray, found: dict[str, Window | N
         got = getattr(w, end) if w is not None else math.nan
         key = f"experiment_{name}_rad_s"
         if not same:
-            out[key] = Quantity(value, got, "rad/s", None, basis="not comparable", explanation=other)
+            out[key] = Quantity(value, got, "rad/s", None, basis="not comparable", explanation=other, of_config=True)
             continue
         tolerance = EXPERIMENT_STEP + local_step(omega, value) + THESIS_DIGIT
         ok = abs(got - value) <= tolerance
@@ -230,14 +230,14 @@ def experiment_quantities(config, omega: np.ndarray, found: dict[str, Window | N
             f"{limit}: {got - value:+.2f} rad/s from the rig's end"
         out[key] = Quantity(value, got, "rad/s", tolerance, basis="predicted", tolerance_reason=EXPERIMENT_REASON,
                             claim=f"Table 5.3, experimental column: {label}",
-                            explanation=None if ok else why)
+                            explanation=None if ok else why, of_config=True)
     order = all(found[label] is not None for label in UPWARD_SEQUENCE)
     out["experiment_response_sequence"] = Quantity(
         None, float(sum(found[label] is not None for label in UPWARD_SEQUENCE)), "1", None, ok=order,
         claim="at the experiment's imbalance the upward sweep passes through the rig's sequence of responses "
               "(no impact, period-3, period-2, period-1 impacting; value: how many of the four were found)",
         explanation=None if order else "a model result: the sweep's range or the model at this imbalance lacks a "
-                                       "window of the rig's sequence")
+                                       "window of the rig's sequence", of_config=True)
     return out
 
 
