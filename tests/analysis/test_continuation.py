@@ -199,3 +199,37 @@ def test_bad_input_names_the_field():
         continue_orbit(oscillator(), [0.0, 0.0], "a", period=1.0, bounds=(0.5, 1.0))
     with pytest.raises(ConfigError, match="period"):
         periodic_orbit(oscillator(), [0.0, 0.0], 0.0)
+
+
+def test_rotation_fold_of_the_parametric_pendulum_matches_the_special_purpose_continuation():
+    """The period-1 rotation at w = 2, gamma = 0.01 (theta and the forcing phase advance by 2 pi per
+    period; effort, impulse and the forcing rate are held) folds where rigdyn.pendulum.orbits,
+    shooting on a fixed-step RK4 map, puts it: p = 0.041678."""
+    import dataclasses
+
+    from rigdyn.pendulum import presets
+    from rigdyn.pendulum.model import harmonic_forcing, initial_state, pendulum_system
+    from rigdyn.pendulum.orbits import continue_in_p, find_rotating_orbit
+
+    pendulum = presets.rig(0.01)
+    forcing = harmonic_forcing(0.2, w=2.0, pendulum=pendulum)
+    start = find_rotating_orbit(pendulum, forcing)
+    reference = continue_in_p(pendulum, start, step=0.08).fold_p
+    system = pendulum_system(pendulum, forcing)
+    rate = 2 * np.pi * forcing.frequency
+
+    def set_p(s, p):
+        amplitude = p * pendulum.gravity / rate**2
+        return s.with_params(dataclasses.replace(s.params, forcing=s.params.forcing.replace(amplitude=amplitude)))
+
+    shift = np.zeros(system.n_states)
+    shift[[0, 4]] = 2 * np.pi  # theta and the forcing phase
+    branch = continue_orbit(system, initial_state(start.theta0, start.omega0, forcing), "p", value=0.2,
+                            set_parameter=set_p, unknowns=[0, 1], shift=shift, period=1 / forcing.frequency,
+                            bounds=(0.0, 0.2), step=0.03, max_step=0.3, direction=-1, max_points=40)
+    assert len(branch.folds) == 1, branch.stop_reason
+    fold = branch.folds[0]
+    assert abs(fold.parameter - 0.041678) < 1e-6
+    assert abs(fold.parameter - reference) < 1e-7, fold.parameter - reference
+    assert abs(np.max(fold.orbit.multipliers.real) - 1.0) < 1e-4
+    assert branch.orbits[0].stable and not branch.orbits[-1].stable

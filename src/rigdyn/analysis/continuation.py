@@ -158,7 +158,7 @@ class Continuation:
         n = len(self.orbits)
         par = {"units": self.unit, "long_name": self.name}
         x0 = np.array([o.x0 for o in self.orbits]).reshape(n, len(self.state_names))
-        mult = np.array([o.multipliers for o in self.orbits]).reshape(n, len(self.state_names))
+        mult = np.array([o.multipliers for o in self.orbits]).reshape(n, -1)
         ds = xr.Dataset(
             {
                 "x0": (("point", "state"), x0, {"units": ", ".join(self.state_units),
@@ -182,7 +182,7 @@ class Continuation:
                 self.name: ("point", self.parameter, par),
                 "point": ("point", np.arange(n), {"units": "1", "long_name": "continuation point"}),
                 "state": ("state", list(self.state_names), {"units": "1", "long_name": "state name"}),
-                "multiplier": ("multiplier", np.arange(len(self.state_names)),
+                "multiplier": ("multiplier", np.arange(mult.shape[1]),
                                {"units": "1", "long_name": "multiplier index, largest modulus first"}),
             },
         )
@@ -360,16 +360,26 @@ def floquet_multipliers(monodromy_matrix: np.ndarray) -> np.ndarray:
     return ev[np.argsort(-np.abs(ev), kind="stable")]
 
 
-def _orbit(system, x0, period, t0, mode0, z0, shift, rtol, atol, converged=True, iterations=0):
+def _orbit(system, x0, period, t0, mode0, z0, shift, rtol, atol, idx, converged=True, iterations=0):
     m, sol = monodromy(system, x0, period, t0=t0, mode0=mode0, z0=z0, rtol=rtol, atol=atol)
-    residual = float(np.max(np.abs(sol.x[-1] - x0 - shift)))
+    m = m[np.ix_(idx, idx)]
+    residual = float(np.max(np.abs((sol.x[-1] - x0 - shift)[idx])))
     clearance = _clearance(_Kernels(system, z0), sol, sol.mode)
     return PeriodicOrbit(np.array(x0, dtype=np.float64), float(t0), float(period), m, floquet_multipliers(m),
                          int(sol.event_t.size), sol.event_t.copy(), clearance, residual, converged, iterations), sol
 
 
-def periodic_orbit(system: System, x0, period: float, *, t0: float = 0.0, shift=None, mode0: str | None = None,
-                   z0=None, tol: float = 1e-10, max_iter: int = 20, rtol: float = 1e-11,
+def _indices(unknowns, n: int) -> np.ndarray:
+    if unknowns is None:
+        return np.arange(n)
+    idx = np.asarray(unknowns, dtype=np.int64).ravel()
+    if idx.size == 0 or np.any(idx < 0) or np.any(idx >= n) or np.unique(idx).size != idx.size:
+        raise ConfigError("unknowns", unknowns, f"distinct state indices in 0 .. {n - 1}")
+    return idx
+
+
+def periodic_orbit(system: System, x0, period: float, *, t0: float = 0.0, shift=None, unknowns=None,
+                   mode0: str | None = None, z0=None, tol: float = 1e-10, max_iter: int = 20, rtol: float = 1e-11,
                    atol: float = 1e-12) -> PeriodicOrbit:
     """A periodic orbit ``flow(x0, period) = x0 + shift`` by Newton's method from the guess ``x0``.
 
@@ -385,6 +395,10 @@ def periodic_orbit(system: System, x0, period: float, *, t0: float = 0.0, shift=
         Start time [s].
     shift : array (n_states,), optional
         Advance of the state per period (2 pi on an angle for a rotation); default zeros.
+    unknowns : sequence of int, optional
+        The states solved for and checked for periodicity (default all). The others keep their
+        values in ``x0``: states that only carry the forcing (a phase, a rate) or integrals.
+        The monodromy and multipliers are then those of this block.
     mode0, z0 :
         Initial mode and discrete states, as for :func:`rigdyn.solve`.
     tol : float
@@ -401,16 +415,17 @@ def periodic_orbit(system: System, x0, period: float, *, t0: float = 0.0, shift=
     """
     x = np.array(x0, dtype=np.float64).ravel()
     shift = np.zeros(x.size) if shift is None else np.asarray(shift, dtype=np.float64)
+    idx = _indices(unknowns, x.size)
     if not period > 0:
         raise ConfigError("period", period, "a number > 0 [s]")
     for it in range(1, max_iter + 1):
         m, sol = monodromy(system, x, period, t0=t0, mode0=mode0, z0=z0, rtol=rtol, atol=atol, n_save=2)
-        r = sol.x[-1] - x - shift
-        dx = np.linalg.solve(m - np.eye(x.size), -r)
-        x = x + dx
-        if np.max(np.abs(dx)) < tol * (1 + np.max(np.abs(x))) and np.max(np.abs(r)) < 1e3 * tol:
-            return _orbit(system, x, period, t0, mode0, z0, shift, rtol, atol, True, it)[0]
-    return _orbit(system, x, period, t0, mode0, z0, shift, rtol, atol, False, max_iter)[0]
+        r = (sol.x[-1] - x - shift)[idx]
+        dx = np.linalg.solve(m[np.ix_(idx, idx)] - np.eye(idx.size), -r)
+        x[idx] += dx
+        if np.max(np.abs(dx)) < tol * (1 + np.max(np.abs(x[idx]))) and np.max(np.abs(r)) < 1e3 * tol:
+            return _orbit(system, x, period, t0, mode0, z0, shift, rtol, atol, idx, True, it)[0]
+    return _orbit(system, x, period, t0, mode0, z0, shift, rtol, atol, idx, False, max_iter)[0]
 
 
 # --- continuation ----------------------------------------------------------------------------
@@ -418,38 +433,48 @@ def periodic_orbit(system: System, x0, period: float, *, t0: float = 0.0, shift=
 
 @dataclass
 class _Problem:
+    """The periodicity condition in the reduced unknowns ``xu = x[idx]`` and the parameter."""
+
     system: System
     name: str
+    setter: Callable[[System, float], System]
     period: Callable[[System], float]
     t0: float
     shift: np.ndarray
+    base: np.ndarray
+    idx: np.ndarray
     mode0: str | None
     z0: object
     rtol: float
     atol: float
 
     def at(self, value: float) -> System:
-        return self.system.with_params(self.system.params.replace(**{self.name: float(value)}))
+        return self.setter(self.system, float(value))
 
-    def residual(self, x, value):
-        """``flow(x, T) - x - shift`` at the parameter value, and the number of events."""
-        s = self.at(value)
+    def full(self, xu) -> np.ndarray:
+        x = self.base.copy()
+        x[self.idx] = xu
+        return x
+
+    def residual(self, xu, value):
+        """``(flow(x, T) - x - shift)[idx]`` at the parameter value, and the number of events."""
+        s, x = self.at(value), self.full(xu)
         T = self.period(s)
         sol = solve(s, x, (self.t0, self.t0 + T), save_at=[self.t0 + T], rtol=self.rtol, atol=self.atol,
                     mode0=self.mode0, z0=self.z0, event_tol=1e-13)
         if not sol.ok:
             raise RuntimeError(f"{self.name} = {value}: {sol.status.name}")
-        return sol.x[-1] - x - self.shift, sol.event_t.size
+        return (sol.x[-1] - x - self.shift)[self.idx], sol.event_t.size
 
-    def jacobian(self, x, value):
-        """``F`` and ``[dF/dx, dF/dp]`` (n x (n+1)) at (x, value). ``dF/dp`` is a central difference,
+    def jacobian(self, xu, value):
+        """``F`` and ``[dF/dx, dF/dp]`` (m x (m+1)) at (xu, value). ``dF/dp`` is a central difference,
         or a one-sided one where a neighbour has another number of events (near a grazing)."""
-        s = self.at(value)
+        s, x = self.at(value), self.full(xu)
         m, sol = monodromy(s, x, self.period(s), t0=self.t0, mode0=self.mode0, z0=self.z0, rtol=self.rtol,
                            atol=self.atol, n_save=2)
-        f = sol.x[-1] - x - self.shift
+        f = (sol.x[-1] - x - self.shift)[self.idx]
         h = 1e-5 * (1 + abs(value))
-        (fp, kp), (fm, km) = self.residual(x, value + h), self.residual(x, value - h)
+        (fp, kp), (fm, km) = self.residual(xu, value + h), self.residual(xu, value - h)
         k = sol.event_t.size
         if kp == k and km == k or kp != k and km != k:
             dp = (fp - fm) / (2 * h)
@@ -457,12 +482,12 @@ class _Problem:
             dp = (fp - f) / h
         else:
             dp = (f - fm) / h
-        return f, np.column_stack([m - np.eye(x.size), dp])
+        return f, np.column_stack([m[np.ix_(self.idx, self.idx)] - np.eye(self.idx.size), dp])
 
-    def orbit(self, x, value, converged=True, iterations=0):
+    def orbit(self, xu, value, converged=True, iterations=0):
         s = self.at(value)
-        return _orbit(s, x, self.period(s), self.t0, self.mode0, self.z0, self.shift, self.rtol, self.atol,
-                      converged, iterations)[0]
+        return _orbit(s, self.full(xu), self.period(s), self.t0, self.mode0, self.z0, self.shift, self.rtol,
+                      self.atol, self.idx, converged, iterations)[0]
 
 
 def _tangent(jac: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
@@ -510,7 +535,8 @@ def _fixed(prob: _Problem, x, value, tol, max_iter):
 
 
 def continue_orbit(system: System, x0, parameter: str, *, period: float | Callable[[System], float],
-                   bounds: tuple[float, float], step: float = 0.01, max_step: float | None = None,
+                   bounds: tuple[float, float], value: float | None = None,
+                   set_parameter: Callable[[System, float], System] | None = None, unknowns=None, step: float = 0.01, max_step: float | None = None,
                    min_step: float = 1e-6, max_points: int = 200, direction: int = 1, unit: str = "1",
                    t0: float = 0.0, shift=None, mode0: str | None = None, z0=None, tol: float = 1e-10,
                    max_iter: int = 12, rtol: float = 1e-11, atol: float = 1e-12,
@@ -524,11 +550,20 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
     x0 : array (n_states,)
         Guess of the orbit's state at ``t0`` (corrected first).
     parameter : str
-        Name of a field of ``system.params``.
+        Name of a field of ``system.params``, or of the parameter ``set_parameter`` sets.
     period : float or callable
         The period [s], or a function of the System giving it (``lambda s: 2 * pi / s.params.w``).
     bounds : (float, float)
         The continuation stops when the parameter leaves this interval.
+    value : float, optional
+        Start value (default: the field ``parameter`` of ``system.params``); needed with
+        ``set_parameter``.
+    set_parameter : callable, optional
+        ``set_parameter(system, value) -> System`` for a parameter that is not a field of
+        ``system.params`` (a nested field, a nondimensional group); it must not change the
+        start system at the start value.
+    unknowns : sequence of int, optional
+        As for :func:`periodic_orbit`.
     step, max_step, min_step : float
         Initial, largest and smallest arclength step (in the scaled unknowns (x0, parameter)).
     max_points : int
@@ -553,22 +588,31 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
     """
     if direction not in (-1, 1):
         raise ConfigError("direction", direction, "-1 or +1")
-    if parameter not in system.params.names():
-        raise ConfigError("parameter", parameter, f"one of {', '.join(system.params.names())}")
+    if set_parameter is None:
+        if parameter not in system.params.names():
+            raise ConfigError("parameter", parameter, f"one of {', '.join(system.params.names())} "
+                              "(or a set_parameter function)")
+        value = float(getattr(system.params, parameter))
+
+        def set_parameter(s: System, v: float) -> System:
+            return s.with_params(s.params.replace(**{parameter: v}))
+    elif value is None:
+        raise ConfigError("value", None, "the start value of the parameter set by set_parameter")
     lo, hi = map(float, bounds)
-    value = float(getattr(system.params, parameter))
+    value = float(value)
     if not lo <= value <= hi:
         raise ConfigError("bounds", bounds, f"an interval holding the start value {parameter} = {value}")
     x0 = np.array(x0, dtype=np.float64).ravel()
     shift = np.zeros(x0.size) if shift is None else np.asarray(shift, dtype=np.float64)
     period_of = period if callable(period) else (lambda s, T=float(period): T)
-    prob = _Problem(system, parameter, period_of, float(t0), shift, mode0, z0, rtol, atol)
+    idx = _indices(unknowns, x0.size)
+    prob = _Problem(system, parameter, set_parameter, period_of, float(t0), shift, x0, idx, mode0, z0, rtol, atol)
     max_step = 10 * step if max_step is None else max_step
-    n = x0.size
+    n = idx.size
 
-    x = _fixed(prob, x0, value, tol, max_iter)
+    x = _fixed(prob, x0[idx], value, tol, max_iter)
     if x is None:
-        return Continuation(parameter, unit, np.array([value]), [prob.orbit(x0, value, False)], np.zeros(1),
+        return Continuation(parameter, unit, np.array([value]), [prob.orbit(x0[idx], value, False)], np.zeros(1),
                             stop_reason="no periodic orbit converged at the start value",
                             state_names=system.state_names, state_units=tuple(s.unit for s in system.states))
     y = np.concatenate([x, [value]])
@@ -637,7 +681,7 @@ def _jump(prob, grazings, y, tau, tol, max_iter):
     sign = 1.0 if tau[n] >= 0 else -1.0
     for delta in (1e-4, 1e-3, 1e-2):
         value = g.parameter + sign * delta * (1 + abs(g.parameter))
-        x = _fixed(prob, g.orbit.x0, value, tol, max_iter)
+        x = _fixed(prob, g.orbit.x0[prob.idx], value, tol, max_iter)
         if x is not None:
             tau_new = _tangent(prob.jacobian(x, value)[1], None)
             if tau_new[n] * sign < 0:
