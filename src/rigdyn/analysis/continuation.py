@@ -24,7 +24,10 @@ the previous one) and reports two kinds of special point:
   or the number of events per period changes, located by bisection and the secant method in the
   parameter on orbits of the side that does not touch the guard.
 
-Systems with delays or a ``sample`` kernel are refused: their state is not the vector x.
+States that only carry the forcing (its phase and rate) or running integrals are left out of the
+unknowns (``unknowns``); a parameter that is not a field of ``system.params`` (a nested field, a
+nondimensional group) is set by a function (``set_parameter``). Systems with delays or a ``sample``
+kernel are refused: their state is not the vector x.
 """
 
 from __future__ import annotations
@@ -112,8 +115,8 @@ class Fold:
 @dataclass(frozen=True)
 class Grazing:
     """A located grazing: the parameter where a guard's clearance reaches zero, and the orbit on the
-    side that does not touch the guard; ``events_before``/``events_after`` are the events per period
-    on either side of the parameter bracket."""
+    side that does not touch the guard; ``events_before`` are its events per period and
+    ``events_after`` those of the orbit found on the other side (-1: none converged there)."""
 
     parameter: float
     orbit: PeriodicOrbit
