@@ -89,8 +89,9 @@ def test_monodromy_with_saltation_matches_finite_differences_on_an_impacting_orb
     m, _ = monodromy(system, orbit.x0, T)
     error = relative_max(m, flow_jacobian(system, orbit.x0, (0.0, T)))
     assert error < 1e-6, error
-    # without the saltation the product of the segment flows is wrong by O(1)
-    assert relative_max(m, np.eye(2)) > 0.1
+    # the impact matters: the flow without the stop has another derivative, by O(1)
+    free = System("free_oscillator", system.states, system.params, modes=system.modes)
+    assert relative_max(m, flow_jacobian(free, orbit.x0, (0.0, T))) > 0.1
     # a flow with two impacts per period, from a point off the orbit
     system2 = oscillator(zeta=0.1, a=1.0, w=0.8, d=0.5, r=0.8)
     x0 = np.array([-0.3, -0.55])
@@ -160,6 +161,7 @@ def test_continuation_in_the_amplitude_locates_the_grazing():
     assert ds["a"].attrs["units"] == "m" and ds["period"].attrs["units"] == "s"
     assert ds["grazing_a"].values[0] == pytest.approx(a_graze, abs=1e-6)
     assert all("units" in ds[v].attrs and "long_name" in ds[v].attrs for v in ds.variables)
+    assert ds.attrs["system"] == "impact_oscillator" and ds.attrs["stop_reason"].startswith("left the bounds")
 
 
 @dataclass(frozen=True)

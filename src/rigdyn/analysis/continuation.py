@@ -32,6 +32,7 @@ kernel are refused: their state is not the vector x.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -39,6 +40,7 @@ import numpy as np
 import xarray as xr
 from scipy.integrate import solve_ivp
 
+import rigdyn
 from rigdyn.core.system import System
 from rigdyn.errors import ConfigError
 from rigdyn.integrate.solve import solve
@@ -154,6 +156,7 @@ class Continuation:
     stop_reason: str = ""
     state_names: tuple[str, ...] = ()
     state_units: tuple[str, ...] = ()
+    system: System | None = None
 
     def to_xarray(self) -> xr.Dataset:
         """The branch as a Dataset over ``point`` (and ``state``, ``multiplier``), with units; the
@@ -190,6 +193,9 @@ class Continuation:
             },
         )
         ds.attrs["stop_reason"] = self.stop_reason
+        if self.system is not None:
+            ds.attrs |= {"system": self.system.name, "parameters_at_start": json.dumps(self.system.params.as_dict()),
+                         "parameter_units": "SI", "rigdyn_version": rigdyn.__version__}
         return ds
 
 
@@ -617,7 +623,8 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
     if x is None:
         return Continuation(parameter, unit, np.array([value]), [prob.orbit(x0[idx], value, False)], np.zeros(1),
                             stop_reason="no periodic orbit converged at the start value",
-                            state_names=system.state_names, state_units=tuple(s.unit for s in system.states))
+                            state_names=system.state_names, state_units=tuple(s.unit for s in system.states),
+                            system=system)
     y = np.concatenate([x, [value]])
     tau = _tangent(prob.jacobian(x, value)[1], None)
     if np.sign(tau[n]) != direction and tau[n] != 0:
@@ -669,7 +676,7 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
         if its <= 3:
             ds = min(ds * 1.5, max_step)
     return Continuation(parameter, unit, np.array([v[n] for v in ys]), orbits, np.array(arc), folds, grazings,
-                        reason, system.state_names, tuple(s.unit for s in system.states))
+                        reason, system.state_names, tuple(s.unit for s in system.states), system)
 
 
 def _grazings_near(grazings: list[Grazing], value: float, tol: float) -> bool:
