@@ -513,7 +513,7 @@ def _correct(prob: _Problem, y_pred, y_ref, tau, ds, tol, max_iter):
     for it in range(1, max_iter + 1):
         try:
             f, jac = prob.jacobian(y[:n], y[n])
-        except (RuntimeError, ZeroDivisionError, np.linalg.LinAlgError):
+        except (RuntimeError, ValueError, ZeroDivisionError, np.linalg.LinAlgError):
             return None, it
         g = np.concatenate([f, [tau @ (y - y_ref) - ds]])
         try:
@@ -535,7 +535,7 @@ def _fixed(prob: _Problem, x, value, tol, max_iter):
         try:
             f, jac = prob.jacobian(x, value)
             dx = np.linalg.solve(jac[:, :-1], -f)
-        except (RuntimeError, ZeroDivisionError, np.linalg.LinAlgError):
+        except (RuntimeError, ValueError, ZeroDivisionError, np.linalg.LinAlgError):
             return None
         x = x + dx
         if np.max(np.abs(dx)) < tol * (1 + np.max(np.abs(x))):
@@ -633,11 +633,14 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
     folds, grazings = [], []
     ds = step
     n_jumps = 0
+    located_from = -1
     reason = f"reached {max_points} points"
     while len(orbits) < max_points:
         y_new, its = _correct(prob, y + ds * tau, y, tau, ds, tol, max_iter)
         if y_new is None:
-            if orbits[-1].min_clearance < np.inf and not _grazings_near(grazings, y[n], locate_tol):
+            if (orbits[-1].min_clearance < np.inf and located_from != len(orbits)
+                    and not _grazings_near(grazings, y[n], locate_tol)):
+                located_from = len(orbits)  # once from each point, not at every smaller step
                 g = _locate_grazing(prob, y, orbits[-1], y + ds * tau, None, tol, max_iter, locate_tol)
                 if g is not None:
                     grazings.append(g)
