@@ -235,3 +235,15 @@ def test_rotation_fold_of_the_parametric_pendulum_matches_the_special_purpose_co
     assert abs(fold.parameter - reference) < 1e-7, fold.parameter - reference
     assert abs(np.max(fold.orbit.multipliers.real) - 1.0) < 1e-4
     assert branch.orbits[0].stable and not branch.orbits[-1].stable
+
+
+def test_an_impact_reaching_the_section_time_is_reported():
+    """Continued down in w, the impact of this orbit moves onto t = 0, where the flow over one period
+    gains or loses an event: the continuation stops there and says so."""
+    system = oscillator(zeta=0.1, a=0.6, w=0.8, d=1.0, r=0.8)
+    settled = solve(system, [0.0, 0.0], (0.0, 100 * 2 * np.pi / 0.8), save_at=[100 * 2 * np.pi / 0.8]).x[-1]
+    branch = continue_orbit(system, settled, "w", period=lambda s: 2 * np.pi / s.params.w, bounds=(0.3, 1.0),
+                            step=0.05, max_step=0.3, direction=-1, max_points=20, unit="rad/s")
+    assert "section time" in branch.stop_reason, branch.stop_reason
+    assert all(o.n_events == 1 and o.converged for o in branch.orbits)
+    assert branch.orbits[-1].event_t[0] < 1e-3 * branch.orbits[-1].period

@@ -653,6 +653,10 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
                 jumped = _jump(prob, grazings, y, tau, tol, max_iter)
             if jumped is None:
                 reason = f"corrector failed at {parameter} = {y[n]:.12g} with the smallest step"
+                last = orbits[-1]
+                if np.any(np.minimum(last.event_t - last.t0, last.t0 + last.period - last.event_t)
+                          < 1e-3 * last.period):
+                    reason += " (an event reaches the section time t0: start again with another t0)"
                 break
             y_new, tau_new, its = jumped
             ds = step
