@@ -121,19 +121,12 @@ class TwoDofOpenLoop:
         """Run from rest over [0, span] [s]; returns (bit speed at ``save_at`` [rad/s], stick-onset times
         [s], the states right after them)."""
         from rigdyn.drillstring.control import loop_initial_discrete, loop_initial_state
-        from rigdyn.drillstring.models import STICK
         from rigdyn.integrate.solve import solve
 
         loop, controller = self._loop(config)
-        sol = solve(loop, loop_initial_state(loop), (0.0, span), save_at=save_at, rtol=config.rtol,
-                    atol=config.rtol * 1e-2, z0=loop_initial_discrete(controller))
-        if not sol.ok:
-            raise ConfigError("config", _describe(config, self),
-                              f"parameters the model runs with ({sol.status.message})")
-        names = [g.name for g in loop.guards]
-        stick = np.array([names[g] == "stop" and m == STICK for g, m in zip(sol.event_guard, sol.event_mode_after)],
-                         dtype=bool)
-        return sol.x[:, self._columns[self.anchor]], sol.event_t[stick], sol.event_x_after[stick]
+        sol = _checked(solve(loop, loop_initial_state(loop), (0.0, span), save_at=save_at, rtol=config.rtol,
+                             atol=config.rtol * 1e-2, z0=loop_initial_discrete(controller)), config, self)
+        return (sol.x[:, self._columns[self.anchor]], *_stick_onsets(loop, sol))
 
     def restart(self, config, t0: float, x0: np.ndarray, save_at: np.ndarray) -> dict[str, np.ndarray]:
         """Run from the stick-onset state ``x0`` at model time ``t0`` [s]; each variable at ``save_at``."""
@@ -141,11 +134,9 @@ class TwoDofOpenLoop:
         from rigdyn.integrate.solve import solve
 
         loop, controller = self._loop(config)
-        sol = solve(loop, x0, (t0, float(save_at[-1])), save_at=save_at, rtol=config.rtol,
-                    atol=config.rtol * 1e-2, mode0="stick", z0=loop_initial_discrete(controller, t0))
-        if not sol.ok or sol.t.size != save_at.size:
-            raise ConfigError("config", _describe(config, self),
-                              f"parameters the model runs with ({sol.status.message})")
+        sol = _checked(solve(loop, x0, (t0, float(save_at[-1])), save_at=save_at, rtol=config.rtol,
+                             atol=config.rtol * 1e-2, mode0="stick", z0=loop_initial_discrete(controller, t0)),
+                       config, self, save_at)
         return {name: sol.x[:, self._columns[name]] for name in self.variables}
 
 
@@ -167,31 +158,41 @@ class OneDofForced(TwoDofOpenLoop):
     _columns = {"twist": 0, "bit_speed": 1}
 
     def cycle(self, config, span: float, save_at: np.ndarray):
-        from rigdyn.drillstring.models import STICK, one_dof
+        from rigdyn.drillstring.models import one_dof
         from rigdyn.integrate.solve import solve
 
         system = one_dof(config.params())
-        sol = solve(system, [0.0, 0.0], (0.0, span), save_at=save_at, rtol=config.rtol, atol=config.rtol * 1e-2)
-        if not sol.ok:
-            raise ConfigError("config", _describe(config, self),
-                              f"parameters the model runs with ({sol.status.message})")
-        names = [g.name for g in system.guards]
-        stick = np.array([names[g] == "stop" and m == STICK for g, m in zip(sol.event_guard, sol.event_mode_after)],
-                         dtype=bool)
-        return sol.x[:, self._columns[self.anchor]], sol.event_t[stick], sol.event_x_after[stick]
+        sol = _checked(solve(system, [0.0, 0.0], (0.0, span), save_at=save_at, rtol=config.rtol,
+                             atol=config.rtol * 1e-2), config, self)
+        return (sol.x[:, self._columns[self.anchor]], *_stick_onsets(system, sol))
 
     def restart(self, config, t0: float, x0: np.ndarray, save_at: np.ndarray) -> dict[str, np.ndarray]:
         from rigdyn.drillstring.models import one_dof
         from rigdyn.integrate.solve import solve
 
         params = config.params()
-        sol = solve(one_dof(params), x0, (t0, float(save_at[-1])), save_at=save_at, rtol=config.rtol,
-                    atol=config.rtol * 1e-2, mode0="stick")
-        if not sol.ok or sol.t.size != save_at.size:
-            raise ConfigError("config", _describe(config, self),
-                              f"parameters the model runs with ({sol.status.message})")
+        sol = _checked(solve(one_dof(params), x0, (t0, float(save_at[-1])), save_at=save_at, rtol=config.rtol,
+                             atol=config.rtol * 1e-2, mode0="stick"), config, self, save_at)
         top = params.top_speed + params.top_amplitude * np.sin(params.top_frequency * save_at + params.top_phase)
         return {"bit_speed": sol.x[:, 1], "top_speed": top}
+
+
+def _checked(sol, config, simulator, save_at: np.ndarray | None = None):
+    """``sol`` if the run reached its end (and every time of ``save_at``), else the config's one-line error."""
+    if not sol.ok or (save_at is not None and sol.t.size != save_at.size):
+        raise ConfigError("config", _describe(config, simulator),
+                          f"parameters the model runs with ({sol.status.message})")
+    return sol
+
+
+def _stick_onsets(system, sol) -> tuple[np.ndarray, np.ndarray]:
+    """Times [s] at which the bit starts to stick, and the states right after them."""
+    from rigdyn.drillstring.models import STICK
+
+    names = [g.name for g in system.guards]
+    stick = np.array([names[g] == "stop" and m == STICK for g, m in zip(sol.event_guard, sol.event_mode_after)],
+                     dtype=bool)
+    return sol.event_t[stick], sol.event_x_after[stick]
 
 
 SIMULATORS: dict[str, Any] = {"fig4.8": TwoDofOpenLoop(), "fig4.3": OneDofForced()}
