@@ -382,7 +382,7 @@ def _run_one(
 
     from rigdyn.execute import run_scenario
     from rigdyn.report import scenario_entry
-    from rigdyn.scenarios.base import Quantity, check_dataset
+    from rigdyn.scenarios.base import Quantity, check_dataset, setup_changes
 
     files = {suffix: out / f"{scenario.id}{suffix}" for suffix in (".nc", ".png", ".traceback.txt")}
     for path in files.values():  # outputs of an earlier run must not pass for this one's
@@ -394,7 +394,7 @@ def _run_one(
     config = changed = None
     try:
         config = configure()
-        changed = config.changes_from(_setup_of(scenario, config))
+        changed = setup_changes(scenario, config)
         if done is None:
             ds = run_scenario(scenario, config, workers=workers, execution=execution)
         else:
@@ -423,13 +423,6 @@ def _run_one(
     if notices:
         entry["warnings"] = notices
     return entry
-
-
-def _setup_of(scenario: Scenario, config: Config) -> Config:
-    """The scenario's own setup that ``config`` is compared with: its quick sizes where ``config`` is
-    those, else the thesis setup."""
-    quick = scenario.quick_config()
-    return quick if config == quick else scenario.Config()
 
 
 def _write_reports(entries: dict[str, dict[str, Any]], out: Path, quick: bool) -> None:

@@ -26,7 +26,8 @@ if TYPE_CHECKING:
     import matplotlib.figure
     import xarray
 
-__all__ = ["BASES", "Basis", "Quantity", "Scenario", "Setup", "check_dataset", "git_sha", "provenance", "setup_of"]
+__all__ = ["BASES", "Basis", "Quantity", "Scenario", "Setup", "check_dataset", "git_sha", "provenance",
+           "setup_changes", "setup_of"]
 
 
 @runtime_checkable
@@ -260,9 +261,14 @@ def setup_of(scenario: Scenario, ds: xarray.Dataset) -> Setup:
         whichever are fewer.
     """
     config = scenario.Config.model_validate_json(ds.attrs["config"])
-    changes = min((config.changes_from(reference) for reference in (scenario.Config(), scenario.quick_config())),
-                  key=len)
-    return Setup(config, tuple(changes))
+    return Setup(config, setup_changes(scenario, config))
+
+
+def setup_changes(scenario: Scenario, config: Config) -> tuple[str, ...]:
+    """The fields in which ``config`` leaves the scenario's thesis setup: its changes from the defaults
+    or from the quick configuration, whichever are fewer (none: a thesis setup)."""
+    return tuple(min((config.changes_from(reference) for reference in (scenario.Config(), scenario.quick_config())),
+                     key=len))
 
 
 @functools.cache
