@@ -133,23 +133,16 @@ def _one_run(config: StickSlipMapConfig, plant: TwoDofParams, torque: float, fro
     return out
 
 
-def run_grid(config: StickSlipMapConfig, values: dict[str, np.ndarray], members: np.ndarray,
-             seed: int) -> dict[str, np.ndarray]:
-    """Grid members: replica 0 starts from rest, replica 1 from steady drilling."""
+def run_members(config: StickSlipMapConfig, values: dict[str, np.ndarray], members: np.ndarray,
+                seed: int) -> dict[str, np.ndarray]:
+    """Members of either job: a grid point (``motor_torque``, ``wob``; replica 0 starts from rest,
+    replica 1 from steady drilling), or a point of the J curve (``motor_torque``, ``bha_inertia``;
+    the rig of ``plant`` at that J, from rest)."""
+    grid = "wob" in values
     out = {v.name: np.empty(len(members)) for v in VARIABLES}
-    for i, (torque, wob, member) in enumerate(zip(values["motor_torque"], values["wob"], members)):
-        ran = _one_run(config, config.rig(wob=wob), float(torque), from_steady=bool(member % 2))
-        for name in out:
-            out[name][i] = ran[name]
-    return out
-
-
-def run_inertias(config: StickSlipMapConfig, values: dict[str, np.ndarray], members: np.ndarray,
-                 seed: int) -> dict[str, np.ndarray]:
-    """The J curve's members: the rig of ``plant`` at each J, from rest, at the map's first torque row."""
-    out = {v.name: np.empty(len(members)) for v in VARIABLES}
-    for i, (torque, inertia) in enumerate(zip(values["motor_torque"], values["bha_inertia"])):
-        ran = _one_run(config, config.rig(inertia=inertia), float(torque), from_steady=False)
+    for i, member in enumerate(members):
+        plant = config.rig(wob=values["wob"][i]) if grid else config.rig(inertia=values["bha_inertia"][i])
+        ran = _one_run(config, plant, float(values["motor_torque"][i]), from_steady=grid and bool(member % 2))
         for name in out:
             out[name][i] = ran[name]
     return out
@@ -171,7 +164,7 @@ class StickSlipMap:
         torque = Axis(name="motor_torque", values=config.motor_torques_nm, unit="N m", long_name="motor torque T_t")
         wob = Axis(name="wob", values=config.wobs_n, unit="N", long_name="weight on bit W_b")
         grid = parameter_map_job("stick_slip_map", config, torque, wob, members_per_point=2, seed=0,
-                                 run_members=run_grid, variables=VARIABLES)
+                                 run_members=run_members, variables=VARIABLES)
         ds = map_dataset(execution.run(grid)).rename(replica="start")
         ds = ds.assign_coords(start=("start", list(STARTS), {"units": "1", "long_name": "initial state"}))
         growth = np.array([[steady_growth(config.rig(wob=w), t)[1] for t in config.motor_torques_nm]
@@ -187,7 +180,7 @@ class StickSlipMap:
                      long_name="motor torque T_t")
         curve = map_dataset(execution.run(parameter_map_job(
             "stick_slip_frequency_vs_inertia", config, inertia, first, members_per_point=1, seed=0,
-            run_members=run_inertias, variables=VARIABLES))).isel(replica=0, motor_torque=0, drop=True)
+            run_members=run_members, variables=VARIABLES))).isel(replica=0, motor_torque=0, drop=True)
         ds["inertia_frequency"] = curve["frequency"].assign_attrs(
             long_name="stick-slip frequency from rest at the rig's W_b and the Fig. 4.8 torque")
         return ds.assign_attrs(provenance(config))
