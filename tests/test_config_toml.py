@@ -99,3 +99,16 @@ def test_no_default_setup_warns(id_: str) -> None:
     # a notice is for a user's choice that does nothing; the scenarios' own setups make none
     scenario = registry.get(id_)
     assert scenario.Config().notices() == [] and scenario.quick_config().notices() == []
+
+
+def test_a_shown_config_runs_with_rigdyn_run_as_the_thesis_setup(tmp_path: Path) -> None:
+    # the whole loop for one cheap scenario: show, save, run; an unchanged file is the thesis setup
+    import json
+
+    shown = CliRunner().invoke(cli, ["show", "table4.1"], catch_exceptions=False, standalone_mode=False)
+    path = tmp_path / "table4.1.toml"
+    path.write_text(shown.output, encoding="utf-8")
+    ran = CliRunner().invoke(cli, ["run", str(path), "--out", str(tmp_path / "out")], standalone_mode=False)
+    assert ran.exit_code == 0 and ran.return_value == 0, ran.output
+    entry = json.loads((tmp_path / "out" / "summary.json").read_text())["scenarios"]["table4.1"]
+    assert entry["status"] == "ok" and entry["setup"] == "thesis setup"
