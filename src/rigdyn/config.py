@@ -29,7 +29,7 @@ from pydantic.fields import FieldInfo
 
 from rigdyn.errors import ConfigError
 
-__all__ = ["MISSING", "NONE", "Config", "FieldError", "config_error", "distinct", "load_toml"]
+__all__ = ["MISSING", "NONE", "Config", "FieldError", "config_error", "distinct", "distinct_names", "load_toml"]
 
 
 class _Missing:
@@ -231,6 +231,23 @@ def distinct(values: collections.abc.Sequence[Any], what: str) -> Any:
             first = list(values).index(value)
             raise FieldError((i,), value, f"{what}, each once (item {first} is the same)")
     return values
+
+
+def distinct_names(items: collections.abc.Sequence[Any], what: str) -> Any:
+    """``items`` unless one's ``name`` repeats an earlier one's; for lists of tables whose names label a
+    coordinate (cases, ramps).
+
+    Raises
+    ------
+    FieldError
+        At the ``name`` of the first repeat, listing the names before it; ``what`` is what an item is
+        (``"case"``).
+    """
+    names = [item.name for item in items]
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            raise FieldError((i, "name"), name, f"a name not used by an earlier {what} ({', '.join(names[:i])})")
+    return items
 
 
 def _ordered_window(window: tuple[float, float]) -> tuple[float, float]:

@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from rigdyn.analysis.statistics import (
     histogram_density, kernel_density, mean_interval, proportion_interval, quantile_interval,
 )
-from rigdyn.config import Config, FieldError, distinct
+from rigdyn.config import Config, distinct, distinct_names
 from rigdyn.core.system import Variable
 from rigdyn.errors import ConfigError
 from rigdyn.execute import Execution, Job, task_threads
@@ -174,11 +174,7 @@ class WaveStudyConfig(Config):
     @pydantic.field_validator("custom_cases")
     @classmethod
     def _distinct_names(cls, cases: tuple[CustomWaveCase, ...]) -> tuple[CustomWaveCase, ...]:
-        names = [c.name for c in cases]
-        for i, name in enumerate(names):
-            if name in names[:i]:  # the case coordinate of the Dataset is the name
-                raise FieldError((i, "name"), name, f"a name not used by an earlier case ({', '.join(names[:i])})")
-        return cases
+        return distinct_names(cases, "case")
 
     @pydantic.model_validator(mode="after")
     def _cases_run(self) -> "WaveStudyConfig":

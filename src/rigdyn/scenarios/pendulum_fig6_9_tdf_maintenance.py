@@ -17,7 +17,7 @@ import pydantic
 import xarray as xr
 from matplotlib.figure import Figure
 
-from rigdyn.config import Config, FieldError, distinct
+from rigdyn.config import Config, distinct, distinct_names
 from rigdyn.pendulum import presets
 from rigdyn.core.system import Params
 from rigdyn.pendulum.control import SAMPLE_PERIOD, RotationControlParams
@@ -79,11 +79,7 @@ class MaintenanceConfig(Config):
     @pydantic.field_validator("ramps")
     @classmethod
     def _distinct_names(cls, ramps: tuple[Ramp, ...]) -> tuple[Ramp, ...]:
-        names = [r.name for r in ramps]
-        for i, name in enumerate(names):
-            if name in names[:i]:  # the ramp coordinate of the Dataset is the name
-                raise FieldError((i, "name"), name, f"a name not used by an earlier ramp ({', '.join(names[:i])})")
-        return ramps
+        return distinct_names(ramps, "ramp")
 
     @pydantic.field_validator("save_interval_s", "hold_s")
     @classmethod
