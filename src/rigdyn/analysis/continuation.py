@@ -12,7 +12,9 @@ for the guard ``g(t, x) = 0`` that fired, its reset ``R``, and the vector fields
 ``f+`` after the event. The variational equations of a segment are integrated with SciPy's DOP853
 next to the state, with the Jacobian of the mode's vector field by central differences; the
 gradients of guards and resets are central differences too, since a ``System`` gives them as
-compiled functions only. The eigenvalues of the monodromy are the Floquet multipliers.
+compiled functions only. Each state's difference step is scaled by its largest magnitude along the
+orbit, not by 1 + |x|: in SI a rotor's displacement is ~1e-4 m, and a step of 1e-6 m across a
+contact whose penetration is ~1e-5 m puts an error of 2e-4 into the monodromy. The eigenvalues of the monodromy are the Floquet multipliers.
 
 :func:`continue_orbit` follows an orbit in one parameter by pseudo-arclength continuation (unknowns
 x0 and the parameter, the tangent the null vector of the Jacobian ``[M - I, dF/dp]``, oriented by
@@ -214,6 +216,15 @@ class _Kernels:
         self.z = np.zeros(len(system.discrete)) if z is None else np.array(z, dtype=np.float64)
         self.nu = len(system.inputs)
         self.xd = np.zeros(0)
+        self.scale = np.ones(len(system.states))  # magnitude of each state, for difference steps
+        self.time_scale = 1.0  # [s]
+
+    def scaled_to(self, sol, period: float) -> _Kernels:
+        """Difference steps from the trajectory ``sol``: each state's largest magnitude, the period."""
+        peak = np.max(np.abs(sol.x), axis=0)
+        self.scale = np.where(peak > 0, peak, 1.0)
+        self.time_scale = float(period)
+        return self
 
     def _u(self, t, x):
         u = np.zeros(self.nu)
@@ -227,7 +238,7 @@ class _Kernels:
         return dx
 
     def jacobian(self, mode: int, t: float, x: np.ndarray) -> np.ndarray:
-        return _central(lambda y: self.field(mode, t, y), x)
+        return _central(lambda y: self.field(mode, t, y), x, self.scale)
 
     def condition(self, k: int, t: float, x: np.ndarray) -> float:
         return float(self.system.guards[k].condition(t, x, self._u(t, x), self.z, self.p))
@@ -240,11 +251,11 @@ class _Kernels:
         return y
 
 
-def _central(fn: Callable[[np.ndarray], np.ndarray], x: np.ndarray) -> np.ndarray:
+def _central(fn: Callable[[np.ndarray], np.ndarray], x: np.ndarray, scale: np.ndarray) -> np.ndarray:
     x = np.asarray(x, dtype=np.float64)
     cols = []
     for j in range(x.size):
-        h = _FD * (1.0 + abs(x[j]))
+        h = _FD * max(abs(x[j]), scale[j])
         xp, xm = x.copy(), x.copy()
         xp[j] += h
         xm[j] -= h
@@ -252,8 +263,8 @@ def _central(fn: Callable[[np.ndarray], np.ndarray], x: np.ndarray) -> np.ndarra
     return np.column_stack(cols)
 
 
-def _time_derivative(fn: Callable[[float], np.ndarray], t: float) -> np.ndarray:
-    h = _FD * (1.0 + abs(t))
+def _time_derivative(fn: Callable[[float], np.ndarray], t: float, time_scale: float) -> np.ndarray:
+    h = _FD * time_scale
     return (np.atleast_1d(fn(t + h)) - np.atleast_1d(fn(t - h))) / (2 * h)
 
 
@@ -261,10 +272,10 @@ def _saltation(kernels: _Kernels, guard: int, t: float, x_before, x_after, mode_
               mode_after: int) -> np.ndarray:
     """Saltation matrix of one event (guard index ``guard`` firing at time ``t``)."""
     xb, xa = np.asarray(x_before, dtype=np.float64), np.asarray(x_after, dtype=np.float64)
-    dr = _central(lambda y: kernels.reset(guard, t, y), xb)
-    dr_dt = _time_derivative(lambda s: kernels.reset(guard, s, xb), t)
-    grad = _central(lambda y: np.array([kernels.condition(guard, t, y)]), xb)[0]
-    dg_dt = _time_derivative(lambda s: np.array([kernels.condition(guard, s, xb)]), t)[0]
+    dr = _central(lambda y: kernels.reset(guard, t, y), xb, kernels.scale)
+    dr_dt = _time_derivative(lambda s: kernels.reset(guard, s, xb), t, kernels.time_scale)
+    grad = _central(lambda y: np.array([kernels.condition(guard, t, y)]), xb, kernels.scale)[0]
+    dg_dt = _time_derivative(lambda s: np.array([kernels.condition(guard, s, xb)]), t, kernels.time_scale)[0]
     f_minus, f_plus = kernels.field(mode_before, t, xb), kernels.field(mode_after, t, xa)
     rate = grad @ f_minus + dg_dt
     if rate == 0.0:
@@ -344,12 +355,12 @@ def monodromy(system: System, x0, period: float, *, t0: float = 0.0, mode0: str 
     (array (n, n), Solution)
         The monodromy and the event-accurate trajectory it was computed along.
     """
-    kernels = _Kernels(system, z0)
     x0 = np.asarray(x0, dtype=np.float64)
-    sol = solve(system, x0, (t0, t0 + period), save_at=np.linspace(t0, t0 + period, n_save), rtol=rtol,
+    sol = solve(system, x0, (t0, t0 + period), save_at=np.linspace(t0, t0 + period, max(n_save, 33)), rtol=rtol,
                 atol=atol, mode0=mode0, z0=z0, event_tol=1e-13)
     if not sol.ok:
         raise RuntimeError(f"flow from x0 = {x0}: {sol.status.name}: {sol.status.message}")
+    kernels = _Kernels(system, z0).scaled_to(sol, period)
     mode = system.mode_index(mode0) if mode0 else 0
     m = np.eye(x0.size)
     t_a, x_a = t0, x0
