@@ -88,6 +88,8 @@ class PeriodicOrbit:
         Whether Newton's method reached the tolerance.
     iterations : int
         Newton iterations.
+    autonomous : bool
+        Found on a Poincare section with the period as an unknown (``section``).
     """
 
     x0: np.ndarray
@@ -101,11 +103,16 @@ class PeriodicOrbit:
     residual: float
     converged: bool
     iterations: int
+    autonomous: bool = False
 
     @property
     def stable(self) -> bool:
-        """All multipliers inside the unit circle."""
-        return bool(np.all(np.abs(self.multipliers) < 1.0))
+        """All multipliers inside the unit circle (for an autonomous orbit, all but the multiplier
+        +1 along the flow, the one nearest +1)."""
+        mult = self.multipliers
+        if self.autonomous:
+            mult = np.delete(mult, np.argmin(np.abs(mult - 1.0)))
+        return bool(np.all(np.abs(mult) < 1.0))
 
 
 @dataclass(frozen=True)
@@ -380,13 +387,15 @@ def floquet_multipliers(monodromy_matrix: np.ndarray) -> np.ndarray:
     return ev[np.argsort(-np.abs(ev), kind="stable")]
 
 
-def _orbit(system, x0, period, t0, mode0, z0, shift, rtol, atol, idx, converged=True, iterations=0):
+def _orbit(system, x0, period, t0, mode0, z0, shift, rtol, atol, idx, converged=True, iterations=0,
+           autonomous=False):
     m, sol = monodromy(system, x0, period, t0=t0, mode0=mode0, z0=z0, rtol=rtol, atol=atol)
     m = m[np.ix_(idx, idx)]
     residual = float(np.max(np.abs((sol.x[-1] - x0 - shift)[idx])))
     clearance = _clearance(_Kernels(system, z0), sol, sol.mode)
     return PeriodicOrbit(np.array(x0, dtype=np.float64), float(t0), float(period), m, floquet_multipliers(m),
-                         int(sol.event_t.size), sol.event_t.copy(), clearance, residual, converged, iterations), sol
+                         int(sol.event_t.size), sol.event_t.copy(), clearance, residual, converged, iterations,
+                         autonomous)
 
 
 def _indices(unknowns, n: int) -> np.ndarray:
@@ -398,19 +407,36 @@ def _indices(unknowns, n: int) -> np.ndarray:
     return idx
 
 
+def _section(section, idx: np.ndarray, x0: np.ndarray):
+    """``section=(k, value)`` as (k, function of the System giving the value), checked."""
+    if section is None:
+        return None, None
+    try:
+        k, value = section
+        k = int(k)
+    except (TypeError, ValueError):
+        raise ConfigError("section", section, "(state index, value or function of the System)") from None
+    if k not in idx:
+        raise ConfigError("section", section, f"a state index among the unknowns {idx.tolist()}")
+    if value is None:
+        value = float(x0[k])
+    return k, (value if callable(value) else (lambda s, v=float(value): v))
+
+
 def periodic_orbit(system: System, x0, period: float, *, t0: float = 0.0, shift=None, unknowns=None,
-                   mode0: str | None = None, z0=None, tol: float = 1e-10, max_iter: int = 20, rtol: float = 1e-11,
-                   atol: float = 1e-12) -> PeriodicOrbit:
+                   section=None, mode0: str | None = None, z0=None, tol: float = 1e-10, max_iter: int = 20,
+                   rtol: float = 1e-11, atol: float = 1e-12) -> PeriodicOrbit:
     """A periodic orbit ``flow(x0, period) = x0 + shift`` by Newton's method from the guess ``x0``.
 
     Parameters
     ----------
     system : System
-        A forced (time-periodic) model of period ``period``.
+        A forced (time-periodic) model of period ``period``, or an autonomous one with ``section``.
     x0 : array (n_states,)
         Guess, e.g. the state after a settled simulation, at a time ``t0`` modulo the period.
     period : float
-        Period [s] of the forcing (or a multiple of it for a subharmonic orbit).
+        Period [s] of the forcing (or a multiple of it for a subharmonic orbit); with ``section``
+        the guess of the period, which is then solved for.
     t0 : float
         Start time [s].
     shift : array (n_states,), optional
@@ -419,6 +445,11 @@ def periodic_orbit(system: System, x0, period: float, *, t0: float = 0.0, shift=
         The states solved for and checked for periodicity (default all). The others keep their
         values in ``x0``: states that only carry the forcing (a phase, a rate) or integrals.
         The monodromy and multipliers are then those of this block.
+    section : (int, float or callable), optional
+        For an autonomous orbit (a self-excited limit cycle, whose period is not set by a forcing):
+        the Poincare section ``x[k] = value`` that the orbit starts on. State ``k`` is then held at
+        ``value`` (None: its value in ``x0``; a callable: a function of the System), and the period
+        is an unknown. The multiplier +1 along the flow is left out of ``stable``.
     mode0, z0 :
         Initial mode and discrete states, as for :func:`rigdyn.solve`.
     tol : float
@@ -433,19 +464,18 @@ def periodic_orbit(system: System, x0, period: float, *, t0: float = 0.0, shift=
     PeriodicOrbit
         ``converged`` says whether the tolerance was reached.
     """
+    if not period > 0:
+        raise ConfigError("period", period, "a number > 0 [s]")
     x = np.array(x0, dtype=np.float64).ravel()
     shift = np.zeros(x.size) if shift is None else np.asarray(shift, dtype=np.float64)
     idx = _indices(unknowns, x.size)
-    if not period > 0:
-        raise ConfigError("period", period, "a number > 0 [s]")
-    for it in range(1, max_iter + 1):
-        m, sol = monodromy(system, x, period, t0=t0, mode0=mode0, z0=z0, rtol=rtol, atol=atol, n_save=2)
-        r = (sol.x[-1] - x - shift)[idx]
-        dx = np.linalg.solve(m[np.ix_(idx, idx)] - np.eye(idx.size), -r)
-        x[idx] += dx
-        if np.max(np.abs(dx)) < tol * (1 + np.max(np.abs(x[idx]))) and np.max(np.abs(r)) < 1e3 * tol:
-            return _orbit(system, x, period, t0, mode0, z0, shift, rtol, atol, idx, True, it)[0]
-    return _orbit(system, x, period, t0, mode0, z0, shift, rtol, atol, idx, False, max_iter)[0]
+    k, value_of = _section(section, idx, x)
+    prob = _Problem(system, "", lambda s, v: s, (lambda s, T=float(period): T), float(t0), shift, x, idx, mode0,
+                    z0, rtol, atol, k, value_of)
+    xu, iterations = _fixed(prob, prob.unknowns_of(x, float(period)), 0.0, tol, max_iter)
+    if xu is None:
+        return prob.orbit(prob.unknowns_of(x, float(period)), 0.0, False, iterations)
+    return prob.orbit(xu, 0.0, True, iterations)
 
 
 # --- continuation ----------------------------------------------------------------------------
@@ -453,7 +483,8 @@ def periodic_orbit(system: System, x0, period: float, *, t0: float = 0.0, shift=
 
 @dataclass
 class _Problem:
-    """The periodicity condition in the reduced unknowns ``xu = x[idx]`` and the parameter."""
+    """The periodicity condition in the unknowns ``xu`` and the parameter: ``xu = x[idx]``, or for an
+    autonomous orbit on the section ``x[k] = value``, ``xu = (x[idx without k], period)``."""
 
     system: System
     name: str
@@ -467,19 +498,35 @@ class _Problem:
     z0: object
     rtol: float
     atol: float
+    section_index: int | None = None
+    section_value: Callable[[System], float] | None = None
+
+    def __post_init__(self):
+        self.free = self.idx if self.section_index is None else self.idx[self.idx != self.section_index]
 
     def at(self, value: float) -> System:
         return self.setter(self.system, float(value))
 
-    def full(self, xu) -> np.ndarray:
+    def unknowns_of(self, x, period: float) -> np.ndarray:
+        x = np.asarray(x, dtype=np.float64)
+        return x[self.free] if self.section_index is None else np.append(x[self.free], period)
+
+    def state(self, xu, s: System) -> tuple[np.ndarray, float]:
+        """The full initial state and the period for the unknowns ``xu`` on the System ``s``."""
         x = self.base.copy()
-        x[self.idx] = xu
-        return x
+        if self.section_index is None:
+            x[self.free] = xu
+            return x, self.period(s)
+        x[self.free] = xu[:-1]
+        x[self.section_index] = self.section_value(s)
+        return x, float(xu[-1])
 
     def residual(self, xu, value):
         """``(flow(x, T) - x - shift)[idx]`` at the parameter value, and the number of events."""
-        s, x = self.at(value), self.full(xu)
-        T = self.period(s)
+        s = self.at(value)
+        x, T = self.state(xu, s)
+        if not T > 0:
+            raise ValueError(f"period {T} <= 0")
         sol = solve(s, x, (self.t0, self.t0 + T), save_at=[self.t0 + T], rtol=self.rtol, atol=self.atol,
                     mode0=self.mode0, z0=self.z0, event_tol=1e-13)
         if not sol.ok:
@@ -487,11 +534,15 @@ class _Problem:
         return (sol.x[-1] - x - self.shift)[self.idx], sol.event_t.size
 
     def jacobian(self, xu, value):
-        """``F`` and ``[dF/dx, dF/dp]`` (m x (m+1)) at (xu, value). ``dF/dp`` is a central difference,
-        or a one-sided one where a neighbour has another number of events (near a grazing)."""
-        s, x = self.at(value), self.full(xu)
-        m, sol = monodromy(s, x, self.period(s), t0=self.t0, mode0=self.mode0, z0=self.z0, rtol=self.rtol,
-                           atol=self.atol, n_save=2)
+        """``F`` and ``[dF/dxu, dF/dp]`` at (xu, value). ``dF/dp`` is a central difference, or a
+        one-sided one where a neighbour has another number of events (near a grazing); ``dF/dT``
+        of an autonomous orbit is the vector field at the end of the period."""
+        s = self.at(value)
+        x, T = self.state(xu, s)
+        if not T > 0:
+            raise ValueError(f"period {T} <= 0")
+        m, sol = monodromy(s, x, T, t0=self.t0, mode0=self.mode0, z0=self.z0, rtol=self.rtol, atol=self.atol,
+                           n_save=2)
         f = (sol.x[-1] - x - self.shift)[self.idx]
         h = 1e-5 * (1 + abs(value))
         (fp, kp), (fm, km) = self.residual(xu, value + h), self.residual(xu, value - h)
@@ -502,12 +553,17 @@ class _Problem:
             dp = (fp - f) / h
         else:
             dp = (f - fm) / h
-        return f, np.column_stack([m[np.ix_(self.idx, self.idx)] - np.eye(self.idx.size), dp])
+        dfdx = (m - np.eye(x.size))[np.ix_(self.idx, self.free)]
+        if self.section_index is not None:
+            end = _Kernels(s, self.z0).field(int(sol.mode[-1]), self.t0 + T, sol.x[-1])
+            dfdx = np.column_stack([dfdx, end[self.idx]])
+        return f, np.column_stack([dfdx, dp])
 
     def orbit(self, xu, value, converged=True, iterations=0):
         s = self.at(value)
-        return _orbit(s, self.full(xu), self.period(s), self.t0, self.mode0, self.z0, self.shift, self.rtol,
-                      self.atol, self.idx, converged, iterations)[0]
+        x, T = self.state(xu, s)
+        return _orbit(s, x, T, self.t0, self.mode0, self.z0, self.shift, self.rtol, self.atol, self.idx,
+                      converged, iterations, self.section_index is not None)
 
 
 def _tangent(jac: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
@@ -540,23 +596,24 @@ def _correct(prob: _Problem, y_pred, y_ref, tau, ds, tol, max_iter):
 
 
 def _fixed(prob: _Problem, x, value, tol, max_iter):
-    """Newton at a fixed parameter value."""
+    """Newton at a fixed parameter value: (unknowns, iterations), or (None, iterations)."""
     x = np.array(x)
     for it in range(1, max_iter + 1):
         try:
             f, jac = prob.jacobian(x, value)
             dx = np.linalg.solve(jac[:, :-1], -f)
         except (RuntimeError, ValueError, ZeroDivisionError, np.linalg.LinAlgError):
-            return None
+            return None, it
         x = x + dx
         if np.max(np.abs(dx)) < tol * (1 + np.max(np.abs(x))):
-            return x
-    return None
+            return x, it
+    return None, max_iter
 
 
 def continue_orbit(system: System, x0, parameter: str, *, period: float | Callable[[System], float],
                    bounds: tuple[float, float], value: float | None = None,
-                   set_parameter: Callable[[System, float], System] | None = None, unknowns=None, step: float = 0.01, max_step: float | None = None,
+                   set_parameter: Callable[[System, float], System] | None = None, unknowns=None, section=None,
+                   step: float = 0.01, max_step: float | None = None,
                    min_step: float = 1e-6, max_points: int = 200, direction: int = 1, unit: str = "1",
                    t0: float = 0.0, shift=None, mode0: str | None = None, z0=None, tol: float = 1e-10,
                    max_iter: int = 12, rtol: float = 1e-11, atol: float = 1e-12,
@@ -572,7 +629,8 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
     parameter : str
         Name of a field of ``system.params``, or of the parameter ``set_parameter`` sets.
     period : float or callable
-        The period [s], or a function of the System giving it (``lambda s: 2 * pi / s.params.w``).
+        The period [s], or a function of the System giving it (``lambda s: 2 * pi / s.params.w``);
+        with ``section`` the guess of the period at the start value.
     bounds : (float, float)
         The continuation stops when the parameter leaves this interval.
     value : float, optional
@@ -582,8 +640,8 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
         ``set_parameter(system, value) -> System`` for a parameter that is not a field of
         ``system.params`` (a nested field, a nondimensional group); it must not change the
         start system at the start value.
-    unknowns : sequence of int, optional
-        As for :func:`periodic_orbit`.
+    unknowns, section : optional
+        As for :func:`periodic_orbit`; a section's value may move with the parameter (a callable).
     step, max_step, min_step : float
         Initial, largest and smallest arclength step (in the scaled unknowns (x0, parameter)).
     max_points : int
@@ -626,13 +684,16 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
     shift = np.zeros(x0.size) if shift is None else np.asarray(shift, dtype=np.float64)
     period_of = period if callable(period) else (lambda s, T=float(period): T)
     idx = _indices(unknowns, x0.size)
-    prob = _Problem(system, parameter, set_parameter, period_of, float(t0), shift, x0, idx, mode0, z0, rtol, atol)
+    k, value_of = _section(section, idx, x0)
+    prob = _Problem(system, parameter, set_parameter, period_of, float(t0), shift, x0, idx, mode0, z0, rtol, atol,
+                    k, value_of)
     max_step = 10 * step if max_step is None else max_step
-    n = idx.size
+    start = prob.unknowns_of(x0, period_of(system))
+    n = start.size
 
-    x = _fixed(prob, x0[idx], value, tol, max_iter)
+    x = _fixed(prob, start, value, tol, max_iter)[0]
     if x is None:
-        return Continuation(parameter, unit, np.array([value]), [prob.orbit(x0[idx], value, False)], np.zeros(1),
+        return Continuation(parameter, unit, np.array([value]), [prob.orbit(start, value, False)], np.zeros(1),
                             stop_reason="no periodic orbit converged at the start value",
                             state_names=system.state_names, state_units=tuple(s.unit for s in system.states),
                             system=system)
@@ -709,7 +770,7 @@ def _jump(prob, grazings, y, tau, tol, max_iter):
     sign = 1.0 if tau[n] >= 0 else -1.0
     for delta in (1e-4, 1e-3, 1e-2):
         value = g.parameter + sign * delta * (1 + abs(g.parameter))
-        x = _fixed(prob, g.orbit.x0[prob.idx], value, tol, max_iter)
+        x = _fixed(prob, prob.unknowns_of(g.orbit.x0, g.orbit.period), value, tol, max_iter)[0]
         if x is not None:
             tau_new = _tangent(prob.jacobian(x, value)[1], None)
             if tau_new[n] * sign < 0:
@@ -767,7 +828,7 @@ def _locate_grazing(prob, y_a, orbit_a, y_b, orbit_b, tol, max_iter, locate_tol)
                 s = p2 - c2 * (p2 - p1) / (c2 - c1)
                 if min(p_side, other) < s < max(p_side, other):
                     trial = s
-        x_t = _fixed(prob, x_side, trial, tol, max_iter)
+        x_t = _fixed(prob, x_side, trial, tol, max_iter)[0]
         o_t = None if x_t is None else prob.orbit(x_t, trial)
         if o_t is not None and o_t.n_events == events_side and 0 <= o_t.min_clearance < np.inf:
             side, x_side, p_side = o_t, x_t, trial
