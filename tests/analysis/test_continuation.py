@@ -14,6 +14,7 @@ from rigdyn.analysis.continuation import (
     floquet_multipliers,
     monodromy,
     periodic_orbit,
+    switch_branch,
 )
 from rigdyn.errors import ConfigError
 
@@ -237,13 +238,52 @@ def test_rotation_fold_of_the_parametric_pendulum_matches_the_special_purpose_co
     assert branch.orbits[0].stable and not branch.orbits[-1].stable
 
 
-def test_an_impact_reaching_the_section_time_is_reported():
+def test_the_section_moves_when_an_impact_reaches_it():
     """Continued down in w, the impact of this orbit moves onto t = 0, where the flow over one period
-    gains or loses an event: the continuation stops there and says so."""
+    would gain or lose an event: the section moves to the middle of the event-free interval and the
+    branch goes on, every orbit periodic with its one impact away from the section."""
     system = oscillator(zeta=0.1, a=0.6, w=0.8, d=1.0, r=0.8)
     settled = solve(system, [0.0, 0.0], (0.0, 100 * 2 * np.pi / 0.8), save_at=[100 * 2 * np.pi / 0.8]).x[-1]
     branch = continue_orbit(system, settled, "w", period=lambda s: 2 * np.pi / s.params.w, bounds=(0.3, 1.0),
-                            step=0.05, max_step=0.3, direction=-1, max_points=20, unit="rad/s")
-    assert "section time" in branch.stop_reason, branch.stop_reason
-    assert all(o.n_events == 1 and o.converged for o in branch.orbits)
-    assert branch.orbits[-1].event_t[0] < 1e-3 * branch.orbits[-1].period
+                            step=0.05, max_step=0.3, direction=-1, max_points=7, unit="rad/s")
+    assert branch.stop_reason == "reached 7 points", branch.stop_reason
+    assert all(o.n_events == 1 and o.converged and o.residual < 1e-9 for o in branch.orbits)
+    t0 = np.array([o.t0 for o in branch.orbits])
+    assert t0[0] == 0.0 and np.any(t0 > 0.0), "the section never moved"
+    for o in branch.orbits[int(np.argmax(t0 > 0.0)):]:
+        phase = (o.event_t[0] - o.t0) % o.period
+        assert 0.02 * o.period < phase < 0.98 * o.period
+    assert np.all(np.diff(branch.parameter) < 0)
+
+
+def test_the_period_one_bounce_period_doubles_where_the_impact_map_says():
+    """Ball on a table y = A sin(w t), restitution r: the period-1 orbit's impact map (t, v) has
+    det = r^2 and trace 1 + r^2 - (1 + r)^2 G sin(phi), G = A w^2 / g, with G cos(phi) = pi (1 - r) / (1 + r);
+    a multiplier -1 (1 + trace + det = 0) at G sin(phi) = 2 (1 + r^2) / (1 + r)^2. The continuation in A
+    locates that point and switches onto the period-2 branch, stable just past it."""
+    p = TableParams(amplitude=0.013)
+    ball = System("table_ball", (Variable("height", "m"), Variable("velocity", "m/s")), p,
+                  modes=(Mode("flight", flight),),
+                  guards=(Guard("impact", above_table, direction=-1, reset=table_bounce),))
+    r, g, w = p.restitution, p.gravity, p.omega
+    T = 2 * np.pi / w
+    gamma_pd = np.hypot(np.pi * (1 - r) / (1 + r), 2 * (1 + r**2) / (1 + r) ** 2)
+    a_pd = gamma_pd * g / w**2
+    phi = np.arccos(np.pi * (1 - r) / ((1 + r) * p.amplitude * w**2 / g))
+    t0 = phi / w + T / 2
+    apex = np.array([p.amplitude * np.sin(phi) + g * T**2 / 8, 0.0])
+    branch = continue_orbit(ball, apex, "amplitude", period=T, t0=t0, bounds=(0.012, 0.017), step=0.2,
+                            max_points=40, unit="m")
+    assert len(branch.period_doublings) == 1, branch.special_points()
+    pd = branch.period_doublings[0]
+    assert abs(pd.parameter - a_pd) < 1e-7 * a_pd, (pd.parameter, a_pd)
+    assert np.min(np.abs(pd.orbit.multipliers + 1.0)) < 1e-6
+    assert branch.orbits[0].stable and not branch.orbits[-1].stable
+    doubled = switch_branch(branch, pd, max_points=6, step=0.02)
+    assert len(doubled.orbits) == 6, doubled.stop_reason
+    beyond = [o for v, o in zip(doubled.parameter, doubled.orbits) if v > a_pd * (1 + 1e-8)]
+    assert beyond and all(o.n_events == 2 and o.period == pytest.approx(2 * T) for o in beyond)
+    assert beyond[0].stable  # supercritical: the period-2 orbit takes over the stability
+    # a genuine period-2 orbit: its state after one forcing period is another point
+    half = solve(ball, beyond[0].x0, (beyond[0].t0, beyond[0].t0 + T), save_at=[beyond[0].t0 + T]).x[-1]
+    assert np.max(np.abs(half - beyond[0].x0)) > 1e-6

@@ -1,48 +1,49 @@
-"""Periodic orbits of forced hybrid systems, their monodromy and their continuation in one parameter.
+"""Continuation of periodic orbits of hybrid systems in one parameter, and their bifurcations.
 
-A periodic orbit of period T solves ``flow(x0, T) = x0 + shift`` (``shift`` lets an angle advance by
-2 pi per period, as a rotating pendulum does), where the flow is :func:`rigdyn.solve` with its guard
-crossings located. Newton's method on x0 (:func:`periodic_orbit`) uses the monodromy matrix
-(:func:`monodromy`): the product, along the orbit, of the variational flow of each smooth segment
-between two events and the saltation matrix of each event (Leine and Nijmeijer 2004, Eq. 7.36)::
+:func:`continue_orbit` follows a periodic orbit of :mod:`rigdyn.analysis.shooting` (forced, or
+autonomous on a Poincare section) by pseudo-arclength continuation: the unknowns are the orbit's
+initial state (and an autonomous orbit's period) and the parameter; the tangent is the null vector of
+the Jacobian ``[M - I, dF/dp]``, oriented by the previous one. Between two accepted points it looks for
 
-    S = DR + (f+ - DR f- - dR/dt) grad(g)^T / (grad(g) . f- + dg/dt)
+- a *fold*, where the parameter's arclength derivative changes sign (a multiplier passes +1);
+- a *period doubling*, where a real multiplier passes -1 (``det(M + I)`` changes sign), kept with its
+  eigenvector, from which :func:`switch_branch` starts the period-doubled branch;
+- a *Neimark-Sacker* point, where a complex pair crosses the unit circle (the product over pairs of
+  ``mu_i mu_j - 1`` changes sign while a complex pair lies near the circle);
+- a *grazing*, where an interior minimum of a guard's distance along a smooth segment reaches zero or
+  the number of events per period changes.
 
-for the guard ``g(t, x) = 0`` that fired, its reset ``R``, and the vector fields ``f-`` before and
-``f+`` after the event. The variational equations of a segment are integrated with SciPy's DOP853
-next to the state, with the Jacobian of the mode's vector field by central differences; the
-gradients of guards and resets are central differences too, since a ``System`` gives them as
-compiled functions only. Each state's difference step is scaled by its largest magnitude along the
-orbit, not by 1 + |x|: in SI a rotor's displacement is ~1e-4 m, and a step of 1e-6 m across a
-contact whose penetration is ~1e-5 m puts an error of 2e-4 into the monodromy. The eigenvalues of the monodromy are the Floquet multipliers.
+Folds, period doublings and Neimark-Sacker points are located by the secant method (with bisection)
+on their test function along the arc; grazings by bisection and the secant method in the parameter
+on orbits of the side that does not touch the guard. The multiplier tests are applied only between
+points with the same events per period: across a grazing the monodromy jumps, and a multiplier that
+jumps past -1 there belongs to the grazing, not to a period doubling.
 
-:func:`continue_orbit` follows an orbit in one parameter by pseudo-arclength continuation (unknowns
-x0 and the parameter, the tangent the null vector of the Jacobian ``[M - I, dF/dp]``, oriented by
-the previous one) and reports two kinds of special point:
-
-- a *fold*, where the parameter's arclength derivative changes sign, located by the secant method
-  on that derivative along the arc (a multiplier passes +1 there);
-- a *grazing*, where an interior minimum of a guard's distance along a smooth segment reaches zero
-  or the number of events per period changes, located by bisection and the secant method in the
-  parameter on orbits of the side that does not touch the guard.
-
-States that only carry the forcing (its phase and rate) or running integrals are left out of the
-unknowns (``unknowns``); a parameter that is not a field of ``system.params`` (a nested field, a
-nondimensional group) is set by a function (``set_parameter``). Systems with delays or a ``sample``
-kernel are refused: their state is not the vector x.
+The section time ``t0`` of a forced orbit moves when an event comes within 2 % of a period of it: the
+orbit is then restarted at the middle of its longest event-free interval, since an event at the
+section makes the flow's end point non-smooth in the unknowns.
 """
 
 from __future__ import annotations
 
 import json
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import xarray as xr
-from scipy.integrate import solve_ivp
 
 import rigdyn
+from rigdyn.analysis.shooting import (
+    PeriodicOrbit,
+    _fixed,
+    _indices,
+    _Problem,
+    _section,
+    floquet_multipliers,
+    monodromy,
+    periodic_orbit,
+)
 from rigdyn.core.system import System
 from rigdyn.errors import ConfigError
 from rigdyn.integrate.solve import solve
@@ -51,68 +52,15 @@ __all__ = [
     "Continuation",
     "Fold",
     "Grazing",
+    "NeimarkSacker",
+    "PeriodDoubling",
     "PeriodicOrbit",
     "continue_orbit",
     "floquet_multipliers",
     "monodromy",
     "periodic_orbit",
+    "switch_branch",
 ]
-
-_FD = 6e-6  # relative step of central differences: eps^(1/3), truncation and rounding ~ 4e-11
-
-
-@dataclass(frozen=True)
-class PeriodicOrbit:
-    """A periodic orbit found by shooting.
-
-    Attributes
-    ----------
-    x0 : array (n_states,)
-        State at ``t0`` (units of ``system.states``).
-    t0, period : float
-        Start time and period [s].
-    monodromy : array (n_states, n_states)
-        Derivative of ``flow(x0, period)`` with respect to x0, saltations included.
-    multipliers : array (n_states,) complex
-        Floquet multipliers, largest modulus first.
-    n_events : int
-        Located guard crossings per period.
-    event_t : array (n_events,)
-        Their times [s].
-    min_clearance : float
-        Smallest interior minimum, over the smooth segments, of the distance of a guard from firing
-        (``g`` for direction -1, ``-g`` for +1, ``|g|`` for 0); inf if there is none.
-    residual : float
-        Max norm of ``flow(x0, period) - x0 - shift``.
-    converged : bool
-        Whether Newton's method reached the tolerance.
-    iterations : int
-        Newton iterations.
-    autonomous : bool
-        Found on a Poincare section with the period as an unknown (``section``).
-    """
-
-    x0: np.ndarray
-    t0: float
-    period: float
-    monodromy: np.ndarray
-    multipliers: np.ndarray
-    n_events: int
-    event_t: np.ndarray
-    min_clearance: float
-    residual: float
-    converged: bool
-    iterations: int
-    autonomous: bool = False
-
-    @property
-    def stable(self) -> bool:
-        """All multipliers inside the unit circle (for an autonomous orbit, all but the multiplier
-        +1 along the flow, the one nearest +1)."""
-        mult = self.multipliers
-        if self.autonomous:
-            mult = np.delete(mult, np.argmin(np.abs(mult - 1.0)))
-        return bool(np.all(np.abs(mult) < 1.0))
 
 
 @dataclass(frozen=True)
@@ -121,6 +69,26 @@ class Fold:
 
     parameter: float
     orbit: PeriodicOrbit
+
+
+@dataclass(frozen=True)
+class PeriodDoubling:
+    """A located period doubling: the parameter, the orbit, and the eigenvector of its multiplier -1
+    (over all states, zero outside the unknowns; unit max norm)."""
+
+    parameter: float
+    orbit: PeriodicOrbit
+    eigenvector: np.ndarray
+
+
+@dataclass(frozen=True)
+class NeimarkSacker:
+    """A located Neimark-Sacker (torus) point: the parameter, the orbit, and the angle [rad] of the
+    multiplier pair on the unit circle."""
+
+    parameter: float
+    orbit: PeriodicOrbit
+    angle: float
 
 
 @dataclass(frozen=True)
@@ -135,9 +103,27 @@ class Grazing:
     events_after: int
 
 
+KINDS = {"fold": "folds", "period doubling": "period_doublings", "neimark-sacker": "neimark_sackers",
+         "grazing": "grazings"}
+"""The kinds of special point, and the Continuation attribute that lists each."""
+
+
+@dataclass(frozen=True)
+class _Settings:
+    step: float
+    max_step: float
+    min_step: float
+    max_points: int
+    tol: float
+    max_iter: int
+    locate_tol: float
+    bounds: tuple[float, float]
+    scale: np.ndarray  # of each unknown and of the parameter (the last), for the arclength
+
+
 @dataclass(frozen=True)
 class Continuation:
-    """A branch of periodic orbits from :func:`continue_orbit`.
+    """A branch of periodic orbits from :func:`continue_orbit` or :func:`switch_branch`.
 
     Attributes
     ----------
@@ -149,7 +135,7 @@ class Continuation:
         The orbit at each point.
     arclength : array (n_points,)
         Pseudo-arclength of each point.
-    folds, grazings : list
+    folds, period_doublings, neimark_sackers, grazings : list
         Located special points, in the order they were passed.
     stop_reason : str
         Why the continuation ended.
@@ -166,18 +152,39 @@ class Continuation:
     state_names: tuple[str, ...] = ()
     state_units: tuple[str, ...] = ()
     system: System | None = None
+    period_doublings: list[PeriodDoubling] = field(default_factory=list)
+    neimark_sackers: list[NeimarkSacker] = field(default_factory=list)
+    problem: _Problem | None = field(default=None, repr=False, compare=False)
+    settings: _Settings | None = field(default=None, repr=False, compare=False)
+
+    def special_points(self) -> list[tuple[str, float]]:
+        """Every located point as (kind, parameter value), in the order of the parameter."""
+        points = [(kind, p.parameter) for kind, attr in KINDS.items() for p in getattr(self, attr)]
+        return sorted(points, key=lambda kp: kp[1])
+
+    @property
+    def stable(self) -> np.ndarray:
+        """Whether each point's orbit is stable (bool array (n_points,))."""
+        return np.array([o.stable for o in self.orbits], dtype=bool)
 
     def to_xarray(self) -> xr.Dataset:
         """The branch as a Dataset over ``point`` (and ``state``, ``multiplier``), with units; the
-        located folds and grazings as variables over ``fold`` and ``grazing``."""
+        located points as variables over ``fold``, ``period_doubling``, ``neimark_sacker`` and
+        ``grazing``."""
         n = len(self.orbits)
         par = {"units": self.unit, "long_name": self.name}
         x0 = np.array([o.x0 for o in self.orbits]).reshape(n, len(self.state_names))
         mult = np.array([o.multipliers for o in self.orbits]).reshape(n, -1)
+        located = {
+            f"{attr[:-1]}_{self.name}": (attr[:-1], np.array([p.parameter for p in getattr(self, attr)]),
+                                         par | {"long_name": f"{self.name} at a located {kind}"})
+            for kind, attr in KINDS.items()
+        }
         ds = xr.Dataset(
             {
                 "x0": (("point", "state"), x0, {"units": ", ".join(self.state_units),
                                                   "long_name": "state at the start of the period"}),
+                "t0": ("point", np.array([o.t0 for o in self.orbits]), {"units": "s", "long_name": "start time"}),
                 "period": ("point", np.array([o.period for o in self.orbits]), {"units": "s", "long_name": "period"}),
                 "multiplier_real": (("point", "multiplier"), mult.real,
                                     {"units": "1", "long_name": "Floquet multiplier, real part"}),
@@ -185,14 +192,9 @@ class Continuation:
                                     {"units": "1", "long_name": "Floquet multiplier, imaginary part"}),
                 "n_events": ("point", np.array([o.n_events for o in self.orbits], dtype=np.int64),
                              {"units": "1", "long_name": "located events per period"}),
-                "stable": ("point", np.array([o.stable for o in self.orbits]),
-                           {"units": "1", "long_name": "all multipliers inside the unit circle"}),
+                "stable": ("point", self.stable, {"units": "1", "long_name": "all multipliers inside the unit circle"}),
                 "arclength": ("point", self.arclength, {"units": "1", "long_name": "pseudo-arclength"}),
-                "fold_" + self.name: ("fold", np.array([f.parameter for f in self.folds]),
-                                      par | {"long_name": f"{self.name} at a fold"}),
-                "grazing_" + self.name: ("grazing", np.array([g.parameter for g in self.grazings]),
-                                         par | {"long_name": f"{self.name} at a grazing"}),
-            },
+            } | located,
             coords={
                 self.name: ("point", self.parameter, par),
                 "point": ("point", np.arange(n), {"units": "1", "long_name": "continuation point"}),
@@ -207,384 +209,68 @@ class Continuation:
                          "parameter_units": "SI", "rigdyn_version": rigdyn.__version__}
         return ds
 
-
-# --- the vector fields, guards and resets of a System, called from Python ---------------------
-
-
-class _Kernels:
-    """Mode fields, guard conditions and resets of ``system`` as functions of (t, x)."""
-
-    def __init__(self, system: System, z=None):
-        if system.delays or system.sample is not None:
-            raise ConfigError(f"{system.name}", "a system with delays or a sample kernel",
-                              "a System whose state is x alone (no delays, no sample)")
-        self.system = system
-        self.p = system.params.to_array()
-        self.z = np.zeros(len(system.discrete)) if z is None else np.array(z, dtype=np.float64)
-        self.nu = len(system.inputs)
-        self.xd = np.zeros(0)
-        self.scale = np.ones(len(system.states))  # magnitude of each state, for difference steps
-        self.time_scale = 1.0  # [s]
-
-    def scaled_to(self, sol, period: float) -> _Kernels:
-        """Difference steps from the trajectory ``sol``: each state's largest magnitude, the period."""
-        peak = np.max(np.abs(sol.x), axis=0)
-        self.scale = np.where(peak > 0, peak, 1.0)
-        self.time_scale = float(period)
-        return self
-
-    def _u(self, t, x):
-        u = np.zeros(self.nu)
-        if self.system.input_law is not None:
-            self.system.input_law(t, x, self.xd, self.z, self.p, u)
-        return u
-
-    def field(self, mode: int, t: float, x: np.ndarray) -> np.ndarray:
-        dx = np.zeros_like(x)
-        self.system.modes[mode].rhs(t, x, self._u(t, x), self.p, dx)
-        return dx
-
-    def jacobian(self, mode: int, t: float, x: np.ndarray) -> np.ndarray:
-        return _central(lambda y: self.field(mode, t, y), x, self.scale)
-
-    def condition(self, k: int, t: float, x: np.ndarray) -> float:
-        return float(self.system.guards[k].condition(t, x, self._u(t, x), self.z, self.p))
-
-    def reset(self, k: int, t: float, x: np.ndarray) -> np.ndarray:
-        y = np.array(x, dtype=np.float64)
-        reset = self.system.guards[k].reset
-        if reset is not None:
-            reset(t, y, self._u(t, x), self.z.copy(), self.p)
-        return y
-
-
-def _central(fn: Callable[[np.ndarray], np.ndarray], x: np.ndarray, scale: np.ndarray) -> np.ndarray:
-    x = np.asarray(x, dtype=np.float64)
-    cols = []
-    for j in range(x.size):
-        h = _FD * max(abs(x[j]), scale[j])
-        xp, xm = x.copy(), x.copy()
-        xp[j] += h
-        xm[j] -= h
-        cols.append((np.atleast_1d(fn(xp)) - np.atleast_1d(fn(xm))) / (2 * h))
-    return np.column_stack(cols)
-
-
-def _time_derivative(fn: Callable[[float], np.ndarray], t: float, time_scale: float) -> np.ndarray:
-    h = _FD * time_scale
-    return (np.atleast_1d(fn(t + h)) - np.atleast_1d(fn(t - h))) / (2 * h)
-
-
-def _saltation(kernels: _Kernels, guard: int, t: float, x_before, x_after, mode_before: int,
-              mode_after: int) -> np.ndarray:
-    """Saltation matrix of one event (guard index ``guard`` firing at time ``t``)."""
-    xb, xa = np.asarray(x_before, dtype=np.float64), np.asarray(x_after, dtype=np.float64)
-    dr = _central(lambda y: kernels.reset(guard, t, y), xb, kernels.scale)
-    dr_dt = _time_derivative(lambda s: kernels.reset(guard, s, xb), t, kernels.time_scale)
-    grad = _central(lambda y: np.array([kernels.condition(guard, t, y)]), xb, kernels.scale)[0]
-    dg_dt = _time_derivative(lambda s: np.array([kernels.condition(guard, s, xb)]), t, kernels.time_scale)[0]
-    f_minus, f_plus = kernels.field(mode_before, t, xb), kernels.field(mode_after, t, xa)
-    rate = grad @ f_minus + dg_dt
-    if rate == 0.0:
-        raise ZeroDivisionError(f"guard {kernels.system.guards[guard].name!r} crossed tangentially at t = {t}")
-    return dr + np.outer(f_plus - dr @ f_minus - dr_dt, grad) / rate
-
-
-def _segment_variation(kernels: _Kernels, mode: int, t_a: float, t_b: float, x_a: np.ndarray,
-                       rtol: float, atol: float) -> np.ndarray:
-    n = x_a.size
-    if t_b <= t_a:
-        return np.eye(n)
-
-    def augmented(t, y):
-        x, phi = y[:n], y[n:].reshape(n, n)
-        return np.concatenate([kernels.field(mode, t, x), (kernels.jacobian(mode, t, x) @ phi).ravel()])
-
-    y0 = np.concatenate([x_a, np.eye(n).ravel()])
-    out = solve_ivp(augmented, (t_a, t_b), y0, method="DOP853", rtol=rtol, atol=atol)
-    return out.y[n:, -1].reshape(n, n)
-
-
-def _clearance(kernels: _Kernels, sol, mode_at) -> float:
-    """Smallest interior minimum of the guards' distances from firing along the saved trajectory,
-    refined by a fine re-solve around each candidate and a parabola."""
-    system = kernels.system
-    best = np.inf
-    t, x = sol.t, sol.x
-    for k, g in enumerate(system.guards):
-        sign = -g.direction
-        dist = np.array([kernels.condition(k, t[i], x[i]) for i in range(t.size)])
-        dist = np.abs(dist) if sign == 0 else sign * dist
-        active = np.ones(t.size, dtype=bool) if g.active_in is None else np.isin(
-            mode_at, [system.mode_index(m) for m in g.active_in])
-        for i in range(1, t.size - 1):
-            if not (active[i] and dist[i] <= dist[i - 1] and dist[i] < dist[i + 1]):
+    def samples(self, times: Callable[[System, PeriodicOrbit], np.ndarray]) -> np.ndarray:
+        """States of each point's orbit at given times of its period: ``times(system, orbit)`` gives
+        times [s] in ``[orbit.t0, orbit.t0 + orbit.period)`` (e.g. the multiples of the forcing period
+        there, for a stroboscopic diagram). Returns an array (n_points, n_times, n_states), NaN-padded
+        where a point has fewer times."""
+        out = []
+        for value, orbit in zip(self.parameter, self.orbits):
+            s = self.problem.at(value)
+            t = np.sort(np.asarray(times(s, orbit), dtype=np.float64))
+            if t.size == 0:
+                out.append(np.empty((0, orbit.x0.size)))
                 continue
-            if np.any((sol.event_t > t[i - 1]) & (sol.event_t < t[i + 1])):
-                continue  # a minimum at an event, not inside a smooth segment
-            fine = np.linspace(t[i - 1], t[i + 1], 201)
-            sub = solve(system, x[i - 1], (t[i - 1], t[i + 1]), save_at=fine, rtol=1e-12, atol=1e-13,
-                        mode0=system.mode_names[int(mode_at[i - 1])], z0=kernels.z)
-            d = np.array([kernels.condition(k, s, y) for s, y in zip(sub.t, sub.x)])
-            d = np.abs(d) if sign == 0 else sign * d
-            j = int(np.clip(np.argmin(d), 1, d.size - 2))
-            a, b, c = d[j - 1], d[j], d[j + 1]
-            curv = a - 2 * b + c
-            best = min(best, b - (a - c) ** 2 / (8 * curv) if curv > 0 else b)
-    return best
+            sol = solve(s, orbit.x0, (orbit.t0, orbit.t0 + orbit.period), save_at=t, rtol=self.problem.rtol,
+                        atol=self.problem.atol, mode0=orbit.mode0, z0=self.problem.z0, event_tol=1e-13)
+            out.append(sol.x)
+        width = max((a.shape[0] for a in out), default=0)
+        result = np.full((len(out), width, len(self.state_names)), np.nan)
+        for i, a in enumerate(out):
+            result[i, :a.shape[0]] = a
+        return result
 
 
-def monodromy(system: System, x0, period: float, *, t0: float = 0.0, mode0: str | None = None, z0=None,
-              rtol: float = 1e-11, atol: float = 1e-12, n_save: int = 801):
-    """Monodromy matrix of the flow over one period from ``x0``, with a saltation matrix per event.
-
-    Parameters
-    ----------
-    system : System
-        The model (no delays, no ``sample``).
-    x0 : array (n_states,)
-        State at ``t0``.
-    period : float
-        Time span [s].
-    t0 : float
-        Start time [s] (the phase of the forcing).
-    mode0 : str, optional
-        Initial mode.
-    z0 : array, optional
-        Discrete states (kept fixed).
-    rtol, atol : float
-        Tolerances of the event-accurate flow and of the variational equations.
-    n_save : int
-        Output points of the flow (used for the grazing clearance).
-
-    Returns
-    -------
-    (array (n, n), Solution)
-        The monodromy and the event-accurate trajectory it was computed along.
-    """
-    x0 = np.asarray(x0, dtype=np.float64)
-    sol = solve(system, x0, (t0, t0 + period), save_at=np.linspace(t0, t0 + period, max(n_save, 33)), rtol=rtol,
-                atol=atol, mode0=mode0, z0=z0, event_tol=1e-13)
-    if not sol.ok:
-        raise RuntimeError(f"flow from x0 = {x0}: {sol.status.name}: {sol.status.message}")
-    kernels = _Kernels(system, z0).scaled_to(sol, period)
-    mode = system.mode_index(mode0) if mode0 else 0
-    m = np.eye(x0.size)
-    t_a, x_a = t0, x0
-    for i in range(sol.event_t.size):
-        t_e, k = float(sol.event_t[i]), int(sol.event_guard[i])
-        m = _segment_variation(kernels, mode, t_a, t_e, x_a, rtol, atol) @ m
-        mode_after = int(sol.event_mode_after[i])
-        m = _saltation(kernels, k, t_e, sol.event_x_before[i], sol.event_x_after[i], mode, mode_after) @ m
-        t_a, x_a, mode = t_e, np.array(sol.event_x_after[i]), mode_after
-    m = _segment_variation(kernels, mode, t_a, t0 + period, x_a, rtol, atol) @ m
-    return m, sol
+# --- the predictor-corrector ----------------------------------------------------------------
 
 
-def floquet_multipliers(monodromy_matrix: np.ndarray) -> np.ndarray:
-    """Eigenvalues of a monodromy matrix, largest modulus first."""
-    ev = np.linalg.eigvals(np.asarray(monodromy_matrix))
-    return ev[np.argsort(-np.abs(ev), kind="stable")]
+# Arclength is measured in the unknowns divided by their scale (each state's largest magnitude along
+# the start orbit, the period of an autonomous one, 1 for the parameter): a rotor's displacements are
+# ~1e-4 m and its spin speed ~80 rad/s, and an unscaled step along a period-doubling eigenvector would
+# move the state by metres. Tangents ``tau`` are unit vectors in the scaled unknowns.
+
+def _scale(prob: _Problem, y: np.ndarray) -> np.ndarray:
+    """Scale of each unknown and of the parameter (1) at the point ``y``."""
+    n = y.size - 1
+    s = prob.at(y[n])
+    x, T = prob.state(y[:n], s)
+    sol = solve(s, x, (prob.t0, prob.t0 + T), save_at=np.linspace(prob.t0, prob.t0 + T, 201), rtol=prob.rtol,
+                atol=prob.atol, mode0=prob.mode0, z0=prob.z0, event_tol=1e-13)
+    peak = np.max(np.abs(sol.x), axis=0) if sol.x.size else np.abs(x)
+    scale = np.append(prob.unknowns_of(np.where(peak > 0, peak, 1.0), T), 1.0)
+    return np.where(np.isfinite(scale) & (scale > 0), scale, 1.0)
 
 
-def _orbit(system, x0, period, t0, mode0, z0, shift, rtol, atol, idx, converged=True, iterations=0,
-           autonomous=False):
-    m, sol = monodromy(system, x0, period, t0=t0, mode0=mode0, z0=z0, rtol=rtol, atol=atol)
-    m = m[np.ix_(idx, idx)]
-    residual = float(np.max(np.abs((sol.x[-1] - x0 - shift)[idx])))
-    clearance = _clearance(_Kernels(system, z0), sol, sol.mode)
-    return PeriodicOrbit(np.array(x0, dtype=np.float64), float(t0), float(period), m, floquet_multipliers(m),
-                         int(sol.event_t.size), sol.event_t.copy(), clearance, residual, converged, iterations,
-                         autonomous)
-
-
-def _indices(unknowns, n: int) -> np.ndarray:
-    if unknowns is None:
-        return np.arange(n)
-    idx = np.asarray(unknowns, dtype=np.int64).ravel()
-    if idx.size == 0 or np.any(idx < 0) or np.any(idx >= n) or np.unique(idx).size != idx.size:
-        raise ConfigError("unknowns", unknowns, f"distinct state indices in 0 .. {n - 1}")
-    return idx
-
-
-def _section(section, idx: np.ndarray, x0: np.ndarray):
-    """``section=(k, value)`` as (k, function of the System giving the value), checked."""
-    if section is None:
-        return None, None
-    try:
-        k, value = section
-        k = int(k)
-    except (TypeError, ValueError):
-        raise ConfigError("section", section, "(state index, value or function of the System)") from None
-    if k not in idx:
-        raise ConfigError("section", section, f"a state index among the unknowns {idx.tolist()}")
-    if value is None:
-        value = float(x0[k])
-    return k, (value if callable(value) else (lambda s, v=float(value): v))
-
-
-def periodic_orbit(system: System, x0, period: float, *, t0: float = 0.0, shift=None, unknowns=None,
-                   section=None, mode0: str | None = None, z0=None, tol: float = 1e-10, max_iter: int = 20,
-                   rtol: float = 1e-11, atol: float = 1e-12) -> PeriodicOrbit:
-    """A periodic orbit ``flow(x0, period) = x0 + shift`` by Newton's method from the guess ``x0``.
-
-    Parameters
-    ----------
-    system : System
-        A forced (time-periodic) model of period ``period``, or an autonomous one with ``section``.
-    x0 : array (n_states,)
-        Guess, e.g. the state after a settled simulation, at a time ``t0`` modulo the period.
-    period : float
-        Period [s] of the forcing (or a multiple of it for a subharmonic orbit); with ``section``
-        the guess of the period, which is then solved for.
-    t0 : float
-        Start time [s].
-    shift : array (n_states,), optional
-        Advance of the state per period (2 pi on an angle for a rotation); default zeros.
-    unknowns : sequence of int, optional
-        The states solved for and checked for periodicity (default all). The others keep their
-        values in ``x0``: states that only carry the forcing (a phase, a rate) or integrals.
-        The monodromy and multipliers are then those of this block.
-    section : (int, float or callable), optional
-        For an autonomous orbit (a self-excited limit cycle, whose period is not set by a forcing):
-        the Poincare section ``x[k] = value`` that the orbit starts on. State ``k`` is then held at
-        ``value`` (None: its value in ``x0``; a callable: a function of the System), and the period
-        is an unknown. The multiplier +1 along the flow is left out of ``stable``.
-    mode0, z0 :
-        Initial mode and discrete states, as for :func:`rigdyn.solve`.
-    tol : float
-        Tolerance on the max norm of the Newton step and of the residual.
-    max_iter : int
-        Newton iterations at most.
-    rtol, atol : float
-        Integration tolerances.
-
-    Returns
-    -------
-    PeriodicOrbit
-        ``converged`` says whether the tolerance was reached.
-    """
-    if not period > 0:
-        raise ConfigError("period", period, "a number > 0 [s]")
-    x = np.array(x0, dtype=np.float64).ravel()
-    shift = np.zeros(x.size) if shift is None else np.asarray(shift, dtype=np.float64)
-    idx = _indices(unknowns, x.size)
-    k, value_of = _section(section, idx, x)
-    prob = _Problem(system, "", lambda s, v: s, (lambda s, T=float(period): T), float(t0), shift, x, idx, mode0,
-                    z0, rtol, atol, k, value_of)
-    xu, iterations = _fixed(prob, prob.unknowns_of(x, float(period)), 0.0, tol, max_iter)
-    if xu is None:
-        return prob.orbit(prob.unknowns_of(x, float(period)), 0.0, False, iterations)
-    return prob.orbit(xu, 0.0, True, iterations)
-
-
-# --- continuation ----------------------------------------------------------------------------
-
-
-@dataclass
-class _Problem:
-    """The periodicity condition in the unknowns ``xu`` and the parameter: ``xu = x[idx]``, or for an
-    autonomous orbit on the section ``x[k] = value``, ``xu = (x[idx without k], period)``."""
-
-    system: System
-    name: str
-    setter: Callable[[System, float], System]
-    period: Callable[[System], float]
-    t0: float
-    shift: np.ndarray
-    base: np.ndarray
-    idx: np.ndarray
-    mode0: str | None
-    z0: object
-    rtol: float
-    atol: float
-    section_index: int | None = None
-    section_value: Callable[[System], float] | None = None
-
-    def __post_init__(self):
-        self.free = self.idx if self.section_index is None else self.idx[self.idx != self.section_index]
-
-    def at(self, value: float) -> System:
-        return self.setter(self.system, float(value))
-
-    def unknowns_of(self, x, period: float) -> np.ndarray:
-        x = np.asarray(x, dtype=np.float64)
-        return x[self.free] if self.section_index is None else np.append(x[self.free], period)
-
-    def state(self, xu, s: System) -> tuple[np.ndarray, float]:
-        """The full initial state and the period for the unknowns ``xu`` on the System ``s``."""
-        x = self.base.copy()
-        if self.section_index is None:
-            x[self.free] = xu
-            return x, self.period(s)
-        x[self.free] = xu[:-1]
-        x[self.section_index] = self.section_value(s)
-        return x, float(xu[-1])
-
-    def residual(self, xu, value):
-        """``(flow(x, T) - x - shift)[idx]`` at the parameter value, and the number of events."""
-        s = self.at(value)
-        x, T = self.state(xu, s)
-        if not T > 0:
-            raise ValueError(f"period {T} <= 0")
-        sol = solve(s, x, (self.t0, self.t0 + T), save_at=[self.t0 + T], rtol=self.rtol, atol=self.atol,
-                    mode0=self.mode0, z0=self.z0, event_tol=1e-13)
-        if not sol.ok:
-            raise RuntimeError(f"{self.name} = {value}: {sol.status.name}")
-        return (sol.x[-1] - x - self.shift)[self.idx], sol.event_t.size
-
-    def jacobian(self, xu, value):
-        """``F`` and ``[dF/dxu, dF/dp]`` at (xu, value). ``dF/dp`` is a central difference, or a
-        one-sided one where a neighbour has another number of events (near a grazing); ``dF/dT``
-        of an autonomous orbit is the vector field at the end of the period."""
-        s = self.at(value)
-        x, T = self.state(xu, s)
-        if not T > 0:
-            raise ValueError(f"period {T} <= 0")
-        m, sol = monodromy(s, x, T, t0=self.t0, mode0=self.mode0, z0=self.z0, rtol=self.rtol, atol=self.atol,
-                           n_save=2)
-        f = (sol.x[-1] - x - self.shift)[self.idx]
-        h = 1e-5 * (1 + abs(value))
-        (fp, kp), (fm, km) = self.residual(xu, value + h), self.residual(xu, value - h)
-        k = sol.event_t.size
-        if kp == k and km == k or kp != k and km != k:
-            dp = (fp - fm) / (2 * h)
-        elif kp == k:
-            dp = (fp - f) / h
-        else:
-            dp = (f - fm) / h
-        dfdx = (m - np.eye(x.size))[np.ix_(self.idx, self.free)]
-        if self.section_index is not None:
-            end = _Kernels(s, self.z0).field(int(sol.mode[-1]), self.t0 + T, sol.x[-1])
-            dfdx = np.column_stack([dfdx, end[self.idx]])
-        return f, np.column_stack([dfdx, dp])
-
-    def orbit(self, xu, value, converged=True, iterations=0):
-        s = self.at(value)
-        x, T = self.state(xu, s)
-        return _orbit(s, x, T, self.t0, self.mode0, self.z0, self.shift, self.rtol, self.atol, self.idx,
-                      converged, iterations, self.section_index is not None)
-
-
-def _tangent(jac: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
-    tau = np.linalg.svd(jac)[2][-1]
+def _tangent(jac: np.ndarray, previous: np.ndarray | None, scale: np.ndarray) -> np.ndarray:
+    tau = np.linalg.svd(jac * scale)[2][-1]
     if previous is not None and tau @ previous < 0:
         tau = -tau
     return tau
 
 
-def _correct(prob: _Problem, y_pred, y_ref, tau, ds, tol, max_iter):
-    """Newton corrector on F = 0 and tau . (y - y_ref) = ds."""
-    y = np.array(y_pred)
+def _correct(prob: _Problem, y_ref, tau, ds, scale, tol, max_iter):
+    """Newton corrector on F = 0 and tau . (y - y_ref) / scale = ds, from the predictor
+    y_ref + ds scale tau."""
+    y = y_ref + ds * scale * tau
     n = y.size - 1
     for it in range(1, max_iter + 1):
         try:
             f, jac = prob.jacobian(y[:n], y[n])
         except (RuntimeError, ValueError, ZeroDivisionError, np.linalg.LinAlgError):
             return None, it
-        g = np.concatenate([f, [tau @ (y - y_ref) - ds]])
+        g = np.concatenate([f, [tau @ ((y - y_ref) / scale) - ds]])
         try:
-            dy = np.linalg.solve(np.vstack([jac, tau]), -g)
+            dy = np.linalg.solve(np.vstack([jac, tau / scale]), -g)
         except np.linalg.LinAlgError:
             return None, it
         y = y + dy
@@ -595,29 +281,34 @@ def _correct(prob: _Problem, y_pred, y_ref, tau, ds, tol, max_iter):
     return None, max_iter
 
 
-def _fixed(prob: _Problem, x, value, tol, max_iter):
-    """Newton at a fixed parameter value: (unknowns, iterations), or (None, iterations)."""
-    x = np.array(x)
-    for it in range(1, max_iter + 1):
-        try:
-            f, jac = prob.jacobian(x, value)
-            dx = np.linalg.solve(jac[:, :-1], -f)
-        except (RuntimeError, ValueError, ZeroDivisionError, np.linalg.LinAlgError):
-            return None, it
-        x = x + dx
-        if np.max(np.abs(dx)) < tol * (1 + np.max(np.abs(x))):
-            return x, it
-    return None, max_iter
+def _nontrivial(mult: np.ndarray, autonomous: bool) -> np.ndarray:
+    """The multipliers without the +1 along the flow of an autonomous orbit."""
+    return np.delete(mult, np.argmin(np.abs(mult - 1.0))) if autonomous and mult.size else mult
+
+
+def _doubling_test(mult: np.ndarray) -> float:
+    """det(M + I): changes sign when a real multiplier passes -1."""
+    return float(np.real(np.prod(mult + 1.0)))
+
+
+def _torus_test(mult: np.ndarray) -> float:
+    """prod over pairs of (mu_i mu_j - 1): changes sign when a pair's product passes 1."""
+    i, j = np.triu_indices(mult.size, 1)
+    return float(np.real(np.prod(mult[i] * mult[j] - 1.0)))
+
+
+def _complex_pair_near_circle(mult: np.ndarray) -> bool:
+    pair = mult[np.abs(mult.imag) > 1e-8 * np.maximum(1.0, np.abs(mult))]
+    return bool(pair.size and np.min(np.abs(np.abs(pair) - 1.0)) < 0.05)
 
 
 def continue_orbit(system: System, x0, parameter: str, *, period: float | Callable[[System], float],
                    bounds: tuple[float, float], value: float | None = None,
                    set_parameter: Callable[[System, float], System] | None = None, unknowns=None, section=None,
-                   step: float = 0.01, max_step: float | None = None,
-                   min_step: float = 1e-6, max_points: int = 200, direction: int = 1, unit: str = "1",
-                   t0: float = 0.0, shift=None, mode0: str | None = None, z0=None, tol: float = 1e-10,
-                   max_iter: int = 12, rtol: float = 1e-11, atol: float = 1e-12,
-                   locate_tol: float = 1e-9) -> Continuation:
+                   step: float = 0.01, max_step: float | None = None, min_step: float = 1e-6,
+                   max_points: int = 200, direction: int = 1, unit: str = "1", t0: float = 0.0, shift=None,
+                   mode0: str | None = None, z0=None, tol: float = 1e-10, max_iter: int = 12, rtol: float = 1e-11,
+                   atol: float = 1e-12, locate_tol: float = 1e-9) -> Continuation:
     """Pseudo-arclength continuation of a periodic orbit in the parameter ``parameter``.
 
     Parameters
@@ -657,12 +348,12 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
     rtol, atol : float
         Integration tolerances.
     locate_tol : float
-        Tolerance of the located folds and grazings (in the parameter).
+        Tolerance of the located points (in the parameter for grazings, in arclength otherwise).
 
     Returns
     -------
     Continuation
-        The points, the folds and grazings, and why it stopped.
+        The points, the located special points, and why it stopped.
     """
     if direction not in (-1, 1):
         raise ConfigError("direction", direction, "-1 or +1")
@@ -687,82 +378,208 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
     k, value_of = _section(section, idx, x0)
     prob = _Problem(system, parameter, set_parameter, period_of, float(t0), shift, x0, idx, mode0, z0, rtol, atol,
                     k, value_of)
-    max_step = 10 * step if max_step is None else max_step
+    settings = _Settings(step, 10 * step if max_step is None else max_step, min_step, max_points, tol, max_iter,
+                         locate_tol, (lo, hi), np.ones(prob.unknowns_of(x0, period_of(system)).size + 1))
     start = prob.unknowns_of(x0, period_of(system))
     n = start.size
-
     x = _fixed(prob, start, value, tol, max_iter)[0]
     if x is None:
         return Continuation(parameter, unit, np.array([value]), [prob.orbit(start, value, False)], np.zeros(1),
                             stop_reason="no periodic orbit converged at the start value",
                             state_names=system.state_names, state_units=tuple(s.unit for s in system.states),
-                            system=system)
+                            system=system, problem=prob, settings=settings)
     y = np.concatenate([x, [value]])
-    tau = _tangent(prob.jacobian(x, value)[1], None)
+    settings = replace(settings, scale=_scale(prob, y))
+    tau = _tangent(prob.jacobian(x, value)[1], None, settings.scale)
     if np.sign(tau[n]) != direction and tau[n] != 0:
         tau = -tau
-    orbits, ys, arc = [prob.orbit(x, value)], [y], [0.0]
-    folds, grazings = [], []
-    ds = step
+    return _follow(prob, y, tau, settings, unit)
+
+
+def switch_branch(branch: Continuation, point: PeriodDoubling, *, max_points: int | None = None,
+                  bounds: tuple[float, float] | None = None, step: float | None = None) -> Continuation:
+    """The period-doubled branch born at ``point``, a period doubling located on ``branch``.
+
+    The doubled problem (period 2T, shift doubled) has the period-T orbit as a solution too, and at the
+    period doubling its Jacobian has a two-dimensional null space: the tangent of the period-T branch
+    and the eigenvector of the multiplier -1. The continuation starts along the eigenvector, which
+    leads onto the new branch on whichever side of the point it lies (super- or subcritical).
+
+    Parameters
+    ----------
+    branch : Continuation
+        The branch the point was located on (its problem and settings are reused).
+    point : PeriodDoubling
+        One of ``branch.period_doublings``.
+    max_points, bounds, step : optional
+        Override the branch's settings.
+
+    Returns
+    -------
+    Continuation
+        The period-2T branch, starting at the period-doubling point.
+    """
+    if branch.problem is None or point not in branch.period_doublings:
+        raise ConfigError("point", point.parameter, "a period doubling located on this branch")
+    base = branch.problem
+    orbit = point.orbit
+    T = orbit.period
+    doubled = replace(base, period=lambda s, f=base.period: 2.0 * f(s), shift=2.0 * base.shift, t0=orbit.t0,
+                      base=orbit.x0.copy(), mode0=orbit.mode0)
+    settings = branch.settings
+    settings = replace(settings, max_points=max_points or settings.max_points, bounds=bounds or settings.bounds,
+                       step=step or settings.step)
+    y = np.concatenate([doubled.unknowns_of(orbit.x0, 2.0 * T), [point.parameter]])
+    settings = replace(settings, scale=_scale(doubled, y))
+    tau = np.concatenate([doubled.unknowns_of(point.eigenvector, 0.0), [0.0]]) / settings.scale
+    return _follow(doubled, y, tau / np.linalg.norm(tau), settings, branch.unit)
+
+
+def _follow(prob: _Problem, y: np.ndarray, tau: np.ndarray, s: _Settings, unit: str) -> Continuation:
+    """The predictor-corrector loop from the point ``y`` along ``tau``, with the special points."""
+    n = y.size - 1
+    name = prob.name
+    lo, hi = s.bounds
+    autonomous = prob.section_index is not None
+    orbits, values, arc = [prob.orbit(y[:n], y[n])], [y[n]], [0.0]
+    found = {attr: [] for attr in KINDS.values()}
+    ds = s.step
     n_jumps = 0
     located_from = -1
-    reason = f"reached {max_points} points"
-    while len(orbits) < max_points:
-        y_new, its = _correct(prob, y + ds * tau, y, tau, ds, tol, max_iter)
+    reason = f"reached {s.max_points} points"
+    while len(orbits) < s.max_points:
+        y_new, its = _correct(prob, y, tau, ds, s.scale, s.tol, s.max_iter)
         if y_new is None:
             if (orbits[-1].min_clearance < np.inf and located_from != len(orbits)
-                    and not _grazings_near(grazings, y[n], locate_tol)):
+                    and not _grazings_near(found["grazings"], y[n], s.locate_tol)):
                 located_from = len(orbits)  # once from each point, not at every smaller step
-                g = _locate_grazing(prob, y, orbits[-1], y + ds * tau, None, tol, max_iter, locate_tol)
+                g = _locate_grazing(prob, y, orbits[-1], y + ds * s.scale * tau, None, s.tol, s.max_iter,
+                                    s.locate_tol)
                 if g is not None:
-                    grazings.append(g)
+                    _add_grazing(found["grazings"], g, s.locate_tol)
             ds /= 2
-            if ds >= min_step:
+            if ds >= s.min_step:
                 continue
             jumped = None
-            if _grazings_near(grazings, y[n], 1e-3) and len(grazings) > n_jumps:
-                n_jumps = len(grazings)
-                jumped = _jump(prob, grazings, y, tau, tol, max_iter)
+            if _grazings_near(found["grazings"], y[n], 1e-3) and len(found["grazings"]) > n_jumps:
+                n_jumps = len(found["grazings"])
+                jumped = _jump(prob, found["grazings"], y, tau, s)
             if jumped is None:
-                reason = f"corrector failed at {parameter} = {y[n]:.12g} with the smallest step"
-                last = orbits[-1]
-                if np.any(np.minimum(last.event_t - last.t0, last.t0 + last.period - last.event_t)
-                          < 1e-3 * last.period):
-                    reason += " (an event reaches the section time t0: start again with another t0)"
+                reason = f"corrector failed at {name} = {y[n]:.12g} with the smallest step"
                 break
             y_new, tau_new, its = jumped
-            ds = step
+            ds = s.step
             orbit_new = prob.orbit(y_new[:n], y_new[n], True, its)
         else:
             orbit_new = prob.orbit(y_new[:n], y_new[n], True, its)
-            tau_new = _tangent(prob.jacobian(y_new[:n], y_new[n])[1], tau)
-            if orbit_new.n_events != orbits[-1].n_events:
-                if not _grazings_near(grazings, y_new[n], 1e-3):
-                    g = _locate_grazing(prob, ys[-1], orbits[-1], y_new, orbit_new, tol, max_iter, locate_tol)
-                    if g is not None:
-                        grazings.append(g)
-            elif tau_new[n] * tau[n] < 0:
-                f = _locate_fold(prob, y, tau, ds, tau_new, tol, max_iter, locate_tol)
-                if f is not None:
-                    folds.append(f)
-        ys.append(y_new)
+            if orbit_new.n_events != orbits[-1].n_events and ds > 0.25 * s.step:
+                ds /= 2  # approach a change of the events in short steps: a long one may land on another branch
+                continue
+            tau_new = _tangent(prob.jacobian(y_new[:n], y_new[n])[1], tau, s.scale)
+            _detect(prob, found, y, tau, ds, orbits[-1], y_new, orbit_new, tau_new, s, autonomous)
         orbits.append(orbit_new)
+        values.append(y_new[n])
         arc.append(arc[-1] + ds)
         y, tau = y_new, tau_new
         if not lo <= y[n] <= hi:
-            reason = f"left the bounds at {parameter} = {y[n]:.12g}"
+            reason = f"left the bounds at {name} = {y[n]:.12g}"
             break
+        moved = prob.retimed(y[:n], y[n], orbit_new.event_t)
+        if moved is not None:
+            prob, xu = moved
+            y = np.concatenate([xu, [y[n]]])
+            tau = _tangent(prob.jacobian(xu, y[n])[1], None, s.scale)
+            if tau[n] * tau_new[n] < 0:
+                tau = -tau
         if its <= 3:
-            ds = min(ds * 1.5, max_step)
-    return Continuation(parameter, unit, np.array([v[n] for v in ys]), orbits, np.array(arc), folds, grazings,
-                        reason, system.state_names, tuple(s.unit for s in system.states), system)
+            ds = min(ds * 1.5, s.max_step)
+    system = prob.system
+    return Continuation(name, unit, np.array(values), orbits, np.array(arc), found["folds"], found["grazings"],
+                        reason, system.state_names, tuple(v.unit for v in system.states), system,
+                        found["period_doublings"], found["neimark_sackers"], prob, s)
+
+
+def _detect(prob, found, y, tau, ds, orbit, y_new, orbit_new, tau_new, s: _Settings, autonomous: bool) -> None:
+    """Record the special points between the accepted points ``y`` and ``y_new``."""
+    n = y.size - 1
+    if orbit_new.n_events != orbit.n_events:
+        if not _grazings_near(found["grazings"], y_new[n], 1e-3):
+            g = _locate_grazing(prob, y, orbit, y_new, orbit_new, s.tol, s.max_iter, s.locate_tol)
+            if g is not None:
+                _add_grazing(found["grazings"], g, s.locate_tol)
+        return
+    if tau_new[n] * tau[n] < 0:
+        y_f = _locate(prob, y, tau, ds, lambda ys: _tangent(prob.jacobian(ys[:n], ys[n])[1], tau, s.scale)[n], s)
+        if y_f is not None:
+            found["folds"].append(Fold(float(y_f[n]), prob.orbit(y_f[:n], y_f[n])))
+        return  # a multiplier passes +1 at a fold; the other tests look for other multipliers
+
+    def mults(ys):
+        return _nontrivial(prob.multipliers(ys[:n], ys[n]), autonomous)
+
+    before, after = _nontrivial(orbit.multipliers, autonomous), _nontrivial(orbit_new.multipliers, autonomous)
+    if _doubling_test(before) * _doubling_test(after) < 0:
+        y_pd = _locate(prob, y, tau, ds, lambda ys: _doubling_test(mults(ys)), s)
+        if y_pd is not None:
+            o = prob.orbit(y_pd[:n], y_pd[n])
+            w, vecs = np.linalg.eig(o.monodromy)
+            v = np.real(vecs[:, np.argmin(np.abs(w + 1.0))])
+            full = np.zeros(o.x0.size)
+            full[prob.idx] = v / np.max(np.abs(v))
+            found["period_doublings"].append(PeriodDoubling(float(y_pd[n]), o, full))
+    if (_torus_test(before) * _torus_test(after) < 0
+            and (_complex_pair_near_circle(before) or _complex_pair_near_circle(after))):
+        y_ns = _locate(prob, y, tau, ds, lambda ys: _torus_test(mults(ys)), s)
+        if y_ns is not None:
+            o = prob.orbit(y_ns[:n], y_ns[n])
+            m = _nontrivial(o.multipliers, autonomous)
+            pair = m[np.abs(m.imag) > 0]
+            if pair.size:
+                angle = float(abs(np.angle(pair[np.argmin(np.abs(np.abs(pair) - 1.0))])))
+                found["neimark_sackers"].append(NeimarkSacker(float(y_ns[n]), o, angle))
+
+
+def _locate(prob, y, tau, ds, test: Callable[[np.ndarray], float], s: _Settings):
+    """The point on the arc ``y + sigma tau`` (0 < sigma < ds, corrected) where ``test`` changes sign,
+    by the secant method with a bisection safeguard; None if the corrector fails."""
+    a, fa = 0.0, test(y)
+    b, best = ds, None
+    y_b, _ = _correct(prob, y, tau, ds, s.scale, s.tol, s.max_iter)
+    if y_b is None:
+        return None
+    fb = test(y_b)
+    best = y_b
+    for _ in range(60):
+        if abs(b - a) < s.locate_tol or fb == 0.0:
+            break
+        sigma = b - fb * (b - a) / (fb - fa) if fb != fa else 0.5 * (a + b)
+        if not (min(a, b) < sigma < max(a, b)):
+            sigma = 0.5 * (a + b)
+        y_s, _its = _correct(prob, y, tau, sigma, s.scale, s.tol, s.max_iter)
+        if y_s is None:
+            return best
+        f_s = test(y_s)
+        best = y_s
+        if np.sign(f_s) == np.sign(fa):
+            a, fa = sigma, f_s
+        else:
+            b, fb = sigma, f_s
+        if abs(f_s) < 1e-13:
+            break
+    return best
+
+
+def _add_grazing(grazings: list[Grazing], g: Grazing, tol: float) -> None:
+    """Record ``g`` unless the same grazing (within 1e3 tol in the parameter) is recorded."""
+    if not _grazings_near(grazings, g.parameter, tol):
+        grazings.append(g)
 
 
 def _grazings_near(grazings: list[Grazing], value: float, tol: float) -> bool:
     return any(abs(g.parameter - value) < 1e3 * tol for g in grazings)
 
 
-def _jump(prob, grazings, y, tau, tol, max_iter):
+def _jump(prob, grazings, y, tau, s: _Settings):
     """Past the last grazing: an orbit at a fixed parameter a little beyond it (Newton from the
     grazing orbit), with a fresh tangent; None if none converges."""
     n = y.size - 1
@@ -770,39 +587,13 @@ def _jump(prob, grazings, y, tau, tol, max_iter):
     sign = 1.0 if tau[n] >= 0 else -1.0
     for delta in (1e-4, 1e-3, 1e-2):
         value = g.parameter + sign * delta * (1 + abs(g.parameter))
-        x = _fixed(prob, prob.unknowns_of(g.orbit.x0, g.orbit.period), value, tol, max_iter)[0]
+        x = _fixed(prob, prob.unknowns_of(g.orbit.x0, g.orbit.period), value, s.tol, s.max_iter)[0]
         if x is not None:
-            tau_new = _tangent(prob.jacobian(x, value)[1], None)
+            tau_new = _tangent(prob.jacobian(x, value)[1], None, s.scale)
             if tau_new[n] * sign < 0:
                 tau_new = -tau_new
             return np.concatenate([x, [value]]), tau_new, 0
     return None
-
-
-def _locate_fold(prob, y, tau, ds, tau_end, tol, max_iter, locate_tol):
-    """Secant (with bisection safeguard) on the tangent's parameter component along the arc."""
-    n = y.size - 1
-    a, fa = 0.0, tau[n]
-    b, fb = ds, tau_end[n]
-    best = None
-    for _ in range(60):
-        s = b - fb * (b - a) / (fb - fa) if fb != fa else 0.5 * (a + b)
-        if not (min(a, b) < s < max(a, b)):
-            s = 0.5 * (a + b)
-        y_s, _its = _correct(prob, y + s * tau, y, tau, s, tol, max_iter)
-        if y_s is None:
-            return None
-        tau_s = _tangent(prob.jacobian(y_s[:n], y_s[n])[1], tau)
-        best = y_s
-        if abs(tau_s[n]) < 1e-12 or (best is not None and abs(b - a) < locate_tol):
-            break
-        if np.sign(tau_s[n]) == np.sign(fa):
-            a, fa = s, tau_s[n]
-        else:
-            b, fb = s, tau_s[n]
-        if abs(b - a) < locate_tol:
-            break
-    return Fold(float(best[n]), prob.orbit(best[:n], best[n]))
 
 
 def _locate_grazing(prob, y_a, orbit_a, y_b, orbit_b, tol, max_iter, locate_tol):
@@ -841,4 +632,3 @@ def _locate_grazing(prob, y_a, orbit_a, y_b, orbit_b, tol, max_iter, locate_tol)
         if abs(other - p_side) < locate_tol:
             break
     return Grazing(float(p_side), side, events_side, events_other)
-
