@@ -209,13 +209,15 @@ class Continuation:
                          "parameter_units": "SI", "rigdyn_version": rigdyn.__version__}
         return ds
 
-    def samples(self, times: Callable[[System, PeriodicOrbit], np.ndarray]) -> np.ndarray:
-        """States of each point's orbit at given times of its period: ``times(system, orbit)`` gives
-        times [s] in ``[orbit.t0, orbit.t0 + orbit.period)`` (e.g. the multiples of the forcing period
-        there, for a stroboscopic diagram). Returns an array (n_points, n_times, n_states), NaN-padded
-        where a point has fewer times."""
+    def samples(self, times: Callable[[System, PeriodicOrbit], np.ndarray], points=None) -> np.ndarray:
+        """States of orbits at given times of their period: ``times(system, orbit)`` gives times [s]
+        in ``[orbit.t0, orbit.t0 + orbit.period)`` (e.g. the multiples of the forcing period there, for
+        a stroboscopic diagram). ``points`` are (parameter value, orbit) pairs, default the branch's
+        points; a located point's ``(p.parameter, p.orbit)`` works too. Returns an array
+        (n_points, n_times, n_states), NaN-padded where an orbit has fewer times."""
+        points = list(zip(self.parameter, self.orbits)) if points is None else list(points)
         out = []
-        for value, orbit in zip(self.parameter, self.orbits):
+        for value, orbit in points:
             s = self.problem.at(value)
             t = np.sort(np.asarray(times(s, orbit), dtype=np.float64))
             if t.size == 0:

@@ -27,8 +27,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 import dataclasses
+import functools
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -179,18 +181,56 @@ def _saltation(kernels: _Kernels, guard: int, t: float, x_before, x_after, mode_
     return dr + np.outer(f_plus - dr @ f_minus - dr_dt, grad) / rate
 
 
+@functools.cache
+def _variational_field(rhs, input_law):
+    """A compiled ``(t, y, p, xd, z, nu, scale) -> dy`` of the state and its variational equations
+    ``Phi' = J Phi`` for one mode (J by central differences, steps as :func:`_central`): one call per
+    stage of the variational integration instead of 2 n + 1 calls of the mode's kernels from Python."""
+
+    @numba.njit
+    def field(t, x, p, xd, z, nu, out):
+        u = np.zeros(nu)
+        if input_law is not None:
+            input_law(t, x, xd, z, p, u)
+        rhs(t, x, u, p, out)
+
+    @numba.njit
+    def augmented(t, y, p, xd, z, nu, scale):
+        n = scale.size
+        x = y[:n].copy()
+        dy = np.empty_like(y)
+        f = np.empty(n)
+        field(t, x, p, xd, z, nu, f)
+        dy[:n] = f
+        jac = np.empty((n, n))
+        fp, fm = np.empty(n), np.empty(n)
+        for j in range(n):
+            h = _FD * max(abs(x[j]), scale[j])
+            xj = x[j]
+            x[j] = xj + h
+            field(t, x, p, xd, z, nu, fp)
+            x[j] = xj - h
+            field(t, x, p, xd, z, nu, fm)
+            x[j] = xj
+            for i in range(n):
+                jac[i, j] = (fp[i] - fm[i]) / (2.0 * h)
+        phi = y[n:].reshape((n, n))
+        dy[n:] = (jac @ phi).ravel()
+        return dy
+
+    return augmented
+
+
 def _segment_variation(kernels: _Kernels, mode: int, t_a: float, t_b: float, x_a: np.ndarray,
                        rtol: float, atol: float) -> np.ndarray:
     n = x_a.size
     if t_b <= t_a:
         return np.eye(n)
-
-    def augmented(t, y):
-        x, phi = y[:n], y[n:].reshape(n, n)
-        return np.concatenate([kernels.field(mode, t, x), (kernels.jacobian(mode, t, x) @ phi).ravel()])
-
+    system = kernels.system
+    augmented = _variational_field(system.modes[mode].rhs, system.input_law)
+    args = (kernels.p, kernels.xd, kernels.z, kernels.nu, np.ascontiguousarray(kernels.scale, dtype=np.float64))
     y0 = np.concatenate([x_a, np.eye(n).ravel()])
-    out = solve_ivp(augmented, (t_a, t_b), y0, method="DOP853", rtol=rtol, atol=atol)
+    out = solve_ivp(lambda t, y: augmented(t, y, *args), (t_a, t_b), y0, method="DOP853", rtol=rtol, atol=atol)
     return out.y[n:, -1].reshape(n, n)
 
 
