@@ -22,7 +22,7 @@ import pydantic
 import xarray as xr
 
 from rigdyn.analysis.bifurcation import SweepResult
-from rigdyn.analysis.continuation import KINDS, Continuation, continue_orbit, switch_branch
+from rigdyn.analysis.continuation import KINDS, Continuation, continue_orbit, periodic_orbit, switch_branch
 from rigdyn.config import Config
 from rigdyn.plots import continuation as cplot
 from rigdyn.plots import rotor as rplot
@@ -55,6 +55,7 @@ class ContinuationSettings(Config):
     max_points: int = pydantic.Field(40, ge=2)  # points per branch and direction at most
     rtol: float = pydantic.Field(1e-11, gt=0, lt=1)  # relative tolerance of the shooting and variational flows [1]
     atol: float = pydantic.Field(1e-12, gt=0)  # absolute tolerance, in each state's unit (m, m/s, s)
+    locate_tol: float = pydantic.Field(1e-9, gt=0)  # tolerance of the located points' spin speed [rad/s]
 
 
 class RotorContinuationConfig(Table53Config):
@@ -86,7 +87,7 @@ def _branch(config: RotorContinuationConfig, seed, direction: int, bounds) -> Co
     return continue_orbit(jeffcott_rotor(config.rotor_params(omega=omega)), x0, "omega",
                           period=lambda s, n=n: n * _forcing_period(s), bounds=bounds, unknowns=ROTOR_STATES,
                           step=c.step, max_step=c.max_step, max_points=c.max_points, direction=direction,
-                          unit="rad/s", mode0=mode, rtol=c.rtol, atol=c.atol)
+                          unit="rad/s", mode0=mode, rtol=c.rtol, atol=c.atol, locate_tol=c.locate_tol)
 
 
 def branches(config: RotorContinuationConfig, up: SweepResult, bounds) -> list[tuple[str, Continuation]]:
@@ -166,20 +167,32 @@ def branch_dataset(labelled: list[tuple[str, Continuation]]) -> xr.Dataset:
     return ds
 
 
-def window_ends(ds: xr.Dataset) -> dict[str, tuple[str, str, float, float]]:
-    """The ends of the main windows of both sweeps: name -> (sweep, window label, end speed, step there) [rad/s].
+def _end(w) -> float:
+    """A window's end: midway between its extreme step and the neighbour's [rad/s] (the boundary lies
+    between them)."""
+    return w.last if not math.isfinite(w.after) else 0.5 * (w.last + w.after)
 
-    An end is the window's extreme step next to its neighbour's; the boundary lies within one step of it.
+
+def _start(w) -> float:
+    return w.first if not math.isfinite(w.before) else 0.5 * (w.first + w.before)
+
+
+def window_ends(ds: xr.Dataset) -> dict[str, tuple[str, float, float]]:
+    """The ends of the main windows of both sweeps: name -> (window label, end speed, step there) [rad/s].
+
+    An end lies midway between the window's extreme step and its neighbour's, within half a step of the
+    boundary.
     """
     ends = {}
+    ascending = ds["omega"].values
     omega, up = direction_windows(ds, "up")
     for label, w in main_windows(up, UPWARD_SEQUENCE).items():
         if w is None:
             continue
         key = label.split()[0].replace("-", "").replace("no", "no_impact")
         if label != "no impact":
-            ends[f"up_{key}_from"] = ("up", label, w.first, local_step(omega, w.first))
-        ends[f"up_{key}_to"] = ("up", label, w.last, local_step(omega, w.last))
+            ends[f"up_{key}_from"] = (label, _start(w), local_step(ascending, w.first))
+        ends[f"up_{key}_to"] = (label, _end(w), local_step(ascending, w.last))
     if "down" in ds["sweep"].values:
         omega, down = direction_windows(ds, "down")
         for label in UPWARD_SEQUENCE[1:]:
@@ -187,29 +200,74 @@ def window_ends(ds: xr.Dataset) -> dict[str, tuple[str, str, float, float]]:
             if w is None:
                 continue
             key = label.split()[0].replace("-", "")
-            ends[f"down_{key}_highest"] = ("down", label, w.first, local_step(omega, w.first))
-            ends[f"down_{key}_lowest"] = ("down", label, w.last, local_step(omega, w.last))
+            ends[f"down_{key}_highest"] = (label, _start(w), local_step(ascending, w.first))
+            ends[f"down_{key}_lowest"] = (label, _end(w), local_step(ascending, w.last))
         no_impact = [w for w in down if w.label == "no impact"]
         if no_impact:
-            ends["down_no_impact_from"] = ("down", "no impact", no_impact[-1].first,
-                                           local_step(omega, no_impact[-1].first))
+            ends["down_no_impact_from"] = ("no impact", _start(no_impact[-1]), local_step(ascending, no_impact[-1].first))
     return ends
 
 
-def _branch_there(ds: xr.Dataset, label: str, value: float) -> str:
-    """What the branches of the window's period do at ``value``: stability and largest multiplier."""
-    period = 1 if label == "no impact" else int(label.split("-")[1].split()[0])
-    near = np.abs(ds["branch_omega"].values - value)
-    mine = (np.round(ds["branch_period"].values) == period) & (near <= 0.05)
-    if label == "no impact":
-        mine &= ds["branch_events"].values == 0
-    if not np.any(mine):
-        return f"no point of a period-{period} branch lies within 0.05 rad/s"
-    i = int(np.flatnonzero(mine)[np.argmin(near[mine])])
-    state = "stable" if bool(ds["branch_stable"].values[i]) else "unstable"
-    return (f"the nearest period-{period} branch point ({float(ds['branch_omega'][i]):.4f} rad/s, "
-            f"{int(ds['branch_events'][i])} events per period) is {state}, largest multiplier modulus "
-            f"{float(ds['branch_max_multiplier'][i]):.3f}")
+def end_orbits(config: RotorContinuationConfig, ends: dict, labelled) -> xr.Dataset:
+    """The orbit of each end's window at the end's speed, by Newton's method from the nearest point of
+    that window's branches: stability, largest multiplier modulus, and how much the sweep's transient
+    shrinks a disturbance of it (|mu|^(transient periods / orbit period))."""
+    c = config.continuation
+    rows = []
+    for name, (label, value, _step) in ends.items():
+        candidates = [(abs(v - value), b, i) for lab, b in labelled if lab == label
+                      for i, v in enumerate(b.parameter)
+                      if label != "no impact" or b.orbits[i].n_events == 0]
+        row = (math.nan, math.nan, math.nan, False)
+        if candidates:
+            _, b, i = min(candidates, key=lambda c: c[0])
+            o = b.orbits[i]
+            system = jeffcott_rotor(config.rotor_params(omega=value))
+            n = round(o.period / _forcing_period(b.problem.at(b.parameter[i])))
+            orbit = periodic_orbit(system, o.x0, n * _forcing_period(system), t0=o.t0, unknowns=ROTOR_STATES,
+                                   mode0=o.mode0, rtol=c.rtol, atol=c.atol)
+            if orbit.converged:
+                mu = float(np.max(np.abs(orbit.multipliers)))
+                row = (mu, mu ** (config.sweep.transient_periods / n), float(orbit.n_events), orbit.stable)
+        rows.append(row)
+    d = ("window_end",)
+    return xr.Dataset({
+        "end_omega": _var(d, np.array([ends[k][1] for k in ends]), "rad/s", "window end: midway between the "
+                          "window's extreme step and its neighbour's"),
+        "end_step": _var(d, np.array([ends[k][2] for k in ends]), "rad/s", "sweep step at the window end"),
+        "end_max_multiplier": _var(d, np.array([r[0] for r in rows]), "1",
+                                   "largest multiplier modulus of the window's orbit there (NaN: none converged)"),
+        "end_decay": _var(d, np.array([r[1] for r in rows]), "1",
+                          "that modulus to the power transient periods / orbit period"),
+        "end_events": _var(d, np.array([r[2] for r in rows]), "1", "events per period of that orbit"),
+        "end_stable": _var(d, np.array([r[3] for r in rows], dtype=bool), "1", "that orbit is stable"),
+    }, coords={"window_end": ("window_end", list(ends), {"units": "1", "long_name": "window end"})})
+
+
+def _end_label(name: str) -> str:
+    """The window label of an end's name (``up_period3_from`` -> ``period-3 impacting``)."""
+    key = name.split("_")[1]
+    return "no impact" if key == "no" else f"period-{key[-1]} impacting"
+
+
+def _unmatched_why(ds: xr.Dataset, name: str, label: str, nearest: str) -> str:
+    """Why an end has no located point within a step: what the window's orbit does there."""
+    e = ds.sel(window_end=name)
+    mu, decay = float(e["end_max_multiplier"]), float(e["end_decay"])
+    transient = int(ds.attrs.get("transient_periods", 0))
+    if not math.isfinite(mu):
+        return f"unmatched: {nearest}; no {label} orbit converged at the end"
+    if not bool(e["end_stable"]):
+        return (f"unmatched: {nearest}; the {label} orbit at the end is unstable (largest multiplier modulus "
+                f"{mu:.3f}): the sweep leaves it where it lost stability or never reached it")
+    if decay > 1e-4:
+        return (f"unmatched: {nearest}; the {label} orbit at the end is stable but slow: largest multiplier "
+                f"modulus {mu:.3f}, so the sweep's {transient} transient periods shrink a disturbance only to "
+                f"{decay:.2g} of itself and the step is not classified as settled (critical slowing down next "
+                "to the located point)")
+    return (f"unmatched: {nearest}; the {label} orbit at the end is stable (largest multiplier modulus {mu:.3f}, "
+            f"a disturbance shrinks to {decay:.1e} over the transient): the sweep follows a coexisting attractor "
+            "there and the window ends where that attractor does, which no point of this branch marks")
 
 
 @register
@@ -223,14 +281,16 @@ class RotorContinuation:
             segments=((80.9, 85.3, 0.05),),
             sweep=SweepSettings(transient_periods=150, sampling_periods=48, max_period=12, lyapunov_periods=0,
                                 points_per_period=16),
-            continuation=ContinuationSettings(step=0.1, max_step=0.8, max_points=14, rtol=1e-9, atol=1e-11))
+            continuation=ContinuationSettings(step=0.15, max_step=0.8, max_points=10, rtol=1e-9, atol=1e-11,
+                                              locate_tol=1e-6))
 
     def run(self, config: RotorContinuationConfig, *, workers: int) -> xr.Dataset:
         omegas = grid(config.segments)
         results = run_sweeps(config, omegas, "up-down", workers)
         labelled = branches(config, results["up"], (float(omegas[0]), float(omegas[-1])))
         branch_ds = branch_dataset(labelled)
-        ds = xr.merge([sweeps_dataset(results), branch_ds], combine_attrs="drop")
+        sweeps = sweeps_dataset(results)
+        ds = xr.merge([sweeps, branch_ds, end_orbits(config, window_ends(sweeps), labelled)], combine_attrs="drop")
         w_g = grazing_speed(config.rig().params())
         ds["grazing_frequency"] = _var((), math.nan if w_g is None else w_g, "rad/s",
                                        "closed-form grazing frequency of the no-contact orbit (NaN: none)")
@@ -240,24 +300,20 @@ class RotorContinuation:
     def metrics(self, ds: xr.Dataset) -> dict[str, Quantity]:
         q: dict[str, Quantity] = {}
         kinds, where = ds["special_kind"].values, ds["special_omega"].values
-        for name, (direction, label, value, step) in window_ends(ds).items():
+        for name in ds["window_end"].values:
+            label = _end_label(name)
+            value, step = float(ds["end_omega"].sel(window_end=name)), float(ds["end_step"].sel(window_end=name))
             d = np.abs(where - value)
             j = int(np.argmin(d)) if d.size else -1
-            nearest = float(where[j]) if j >= 0 else math.nan
+            located = float(where[j]) if j >= 0 else math.nan
             ok = bool(j >= 0 and d[j] <= step * (1 + 1e-6))
-            text = f"{direction}ward sweep: the {label} window's end at {value:.2f} rad/s"
-            why = None
-            if not ok:
-                located = (f"the nearest located point is a {kinds[j]} at {nearest:.4f} rad/s "
-                           f"({nearest - value:+.3f} rad/s)" if j >= 0 else "no point was located")
-                why = (f"unmatched: {located}; {_branch_there(ds, label, value)}. A sweep step ends a window where "
-                       f"its {ds.attrs.get('transient_periods', '?')} transient periods do not settle or the "
-                       "attractor it follows ends, which a branch point need not mark (a coexisting attractor, "
-                       "slow decay next to a multiplier near the unit circle)")
+            nearest = (f"the nearest located point is a {kinds[j]} at {located:.4f} rad/s ({located - value:+.3f} "
+                       "rad/s)" if j >= 0 else "no point was located")
             q[f"{name}_rad_s"] = Quantity(
-                None, nearest, "rad/s", None, ok=ok, explanation=why,
-                claim=f"{text} lies within one sweep step ({step:.3g} rad/s) of a located fold, period doubling, "
-                      "Neimark-Sacker point or grazing; value: the nearest located point")
+                None, located, "rad/s", None, ok=ok, explanation=None if ok else _unmatched_why(ds, name, label, nearest),
+                claim=f"{name.split('_')[0]}ward sweep: the {label} window's end at {value:.3f} rad/s lies within one "
+                      f"sweep step ({step:.3g} rad/s) of a located fold, period doubling, Neimark-Sacker point or "
+                      "grazing; value: the nearest located point")
         w_g = float(ds["grazing_frequency"])
         grazes = [float(o) for o, k, b in zip(where, kinds, ds["special_branch"].values)
                   if k == "grazing" and ds["branch_label"].values[ds["branch_index"].values == b][0] == "no impact"]
