@@ -299,11 +299,6 @@ def _torus_test(mult: np.ndarray) -> float:
     return float(np.real(np.prod(mult[i] * mult[j] - 1.0)))
 
 
-def _complex_pair_near_circle(mult: np.ndarray) -> bool:
-    pair = mult[np.abs(mult.imag) > 1e-8 * np.maximum(1.0, np.abs(mult))]
-    return bool(pair.size and np.min(np.abs(np.abs(pair) - 1.0)) < 0.05)
-
-
 def continue_orbit(system: System, x0, parameter: str, *, period: float | Callable[[System], float],
                    bounds: tuple[float, float], value: float | None = None,
                    set_parameter: Callable[[System, float], System] | None = None, unknowns=None, section=None,
@@ -529,14 +524,14 @@ def _detect(prob, found, y, tau, ds, orbit, y_new, orbit_new, tau_new, s: _Setti
             full = np.zeros(o.x0.size)
             full[prob.idx] = v / np.max(np.abs(v))
             found["period_doublings"].append(PeriodDoubling(float(y_pd[n]), o, full))
-    if (_torus_test(before) * _torus_test(after) < 0
-            and (_complex_pair_near_circle(before) or _complex_pair_near_circle(after))):
+    if _torus_test(before) * _torus_test(after) < 0:
         y_ns = _locate(prob, y, tau, ds, lambda ys: _torus_test(mults(ys)), s)
         if y_ns is not None:
             o = prob.orbit(y_ns[:n], y_ns[n])
             m = _nontrivial(o.multipliers, autonomous)
-            pair = m[np.abs(m.imag) > 0]
-            if pair.size:
+            pair = m[np.abs(m.imag) > 1e-8 * np.maximum(1.0, np.abs(m))]
+            # a real pair whose product passes 1 (a neutral saddle) changes the test's sign too
+            if pair.size and np.min(np.abs(np.abs(pair) - 1.0)) < 1e-4:
                 angle = float(abs(np.angle(pair[np.argmin(np.abs(np.abs(pair) - 1.0))])))
                 found["neimark_sackers"].append(NeimarkSacker(float(y_ns[n]), o, angle))
 
