@@ -204,20 +204,20 @@ def test_bad_input_names_the_field():
         periodic_orbit(oscillator(), [0.0, 0.0], 0.0)
 
 
-def test_rotation_fold_of_the_parametric_pendulum_matches_the_special_purpose_continuation():
+def test_rotation_fold_of_the_parametric_pendulum_is_a_fold_of_its_stroboscopic_map():
     """The period-1 rotation at w = 2, gamma = 0.01 (theta and the forcing phase advance by 2 pi per
-    period; effort, impulse and the forcing rate are held) folds where rigdyn.pendulum.orbits,
-    shooting on a fixed-step RK4 map, puts it: p = 0.041678."""
+    period; effort, impulse and the forcing rate are held) folds at p = 0.041678, and the orbit there
+    is a fixed point of the stroboscopic map on the fixed-step RK4 ensemble engine (an independent
+    integrator) whose multipliers, by central differences of that map, are those of the fold."""
     import dataclasses
 
     from rigdyn.pendulum import presets
     from rigdyn.pendulum.model import harmonic_forcing, initial_state, pendulum_system
-    from rigdyn.pendulum.orbits import continue_in_p, find_rotating_orbit
+    from rigdyn.pendulum.orbits import find_rotating_orbit, stroboscopic_map
 
     pendulum = presets.rig(0.01)
     forcing = harmonic_forcing(0.2, w=2.0, pendulum=pendulum)
     start = find_rotating_orbit(pendulum, forcing)
-    reference = continue_in_p(pendulum, start, step=0.08).fold_p
     system = pendulum_system(pendulum, forcing)
     rate = 2 * np.pi * forcing.frequency
 
@@ -233,9 +233,18 @@ def test_rotation_fold_of_the_parametric_pendulum_matches_the_special_purpose_co
     assert len(branch.folds) == 1, branch.stop_reason
     fold = branch.folds[0]
     assert abs(fold.parameter - 0.041678) < 1e-6
-    assert abs(fold.parameter - reference) < 1e-7, fold.parameter - reference
     assert abs(np.max(fold.orbit.multipliers.real) - 1.0) < 1e-4
     assert branch.orbits[0].stable and not branch.orbits[-1].stable
+    # the RK4 map at the fold: (theta, omega) returns after one period, and DP has the same multipliers
+    at_fold = harmonic_forcing(fold.parameter, w=2.0, pendulum=pendulum)
+    w_n, h = pendulum.natural_frequency, 1e-6
+    x = fold.orbit.x0[:2]
+    offsets = np.array([[0, 0], [h, 0], [-h, 0], [0, h * w_n], [0, -h * w_n]])
+    images = stroboscopic_map(pendulum, [at_fold] * 5, x + offsets)
+    assert np.max(np.abs(images[0] - x - [2 * np.pi, 0.0])) < 1e-6
+    scaled = images / [1.0, w_n]
+    dp = np.column_stack([(scaled[1] - scaled[2]) / (2 * h), (scaled[3] - scaled[4]) / (2 * h)])
+    assert np.allclose(np.sort(np.linalg.eigvals(dp).real), np.sort(fold.orbit.multipliers.real), atol=1e-4)
 
 
 def test_the_section_moves_when_an_impact_reaches_it():

@@ -1,5 +1,6 @@
 """The period-1 rotating orbit: against a long direct simulation by scipy, Liouville's formula, the
-spec's model velocities, and the fold of the branch against direct simulations either side of it."""
+spec's model velocities; and the fold of the branch (the general continuation) against Newton shooting
+on the RK4 stroboscopic map and direct simulations either side of it."""
 
 import math
 
@@ -9,8 +10,8 @@ from scipy.integrate import solve_ivp
 
 from rigdyn.errors import ConfigError
 from rigdyn.pendulum import presets
-from rigdyn.pendulum.model import harmonic_forcing, nondimensional_rhs, to_nondimensional
-from rigdyn.pendulum.orbits import continue_in_p, find_rotating_orbit, stroboscopic_map
+from rigdyn.pendulum.model import OMEGA, THETA, harmonic_forcing, nondimensional_rhs, to_nondimensional
+from rigdyn.pendulum.orbits import find_rotating_orbit, rotation_fold, stroboscopic_map
 
 
 @pytest.fixture(scope="module")
@@ -86,30 +87,51 @@ def test_no_rotation_below_the_threshold():
 
 
 @pytest.fixture(scope="module")
-def branch():
+def fold():
     pendulum = presets.rig(0.01)
-    start = find_rotating_orbit(pendulum, harmonic_forcing(0.2, w=2.0, pendulum=pendulum))
-    return pendulum, continue_in_p(pendulum, start, step=0.08)
+    return pendulum, rotation_fold(pendulum, 2.0, p_from=0.2)
 
 
-def test_fold_of_the_rotating_branch(branch):
-    _, cont = branch
-    # spec: at w = 2, gamma = 0.01 the stable period-1 rotation exists only above about p = 0.042
-    assert cont.fold_p == pytest.approx(0.042, abs=0.001)
-    assert np.max(cont.fold_multipliers.real) == pytest.approx(1.0, abs=1e-3)
-    assert cont.stable[0] and not cont.stable[-1]  # the branch turns into the unstable rotation
+def test_fold_of_the_rotating_branch(fold):
+    _, found = fold
+    # issue acceptance: at w = 2, gamma = 0.01 the period-1 rotation folds at p = 0.041678 (spec: about 0.042)
+    assert found.located and found.p == pytest.approx(0.041678, abs=1e-5)
+    assert found.w == 2.0 and found.start.stable
+    assert np.max(found.multipliers.real) == pytest.approx(1.0, abs=1e-6)  # the saddle-node's multiplier +1
+    assert abs(found.multipliers[1]) < 1.0
+    stable = [o.stable for o in found.branch.orbits]
+    assert stable[0] and not stable[-1]  # the branch turns into the unstable rotation
+    assert np.min(found.branch.parameter) > found.p  # the fold is the branch's smallest p
 
 
-def test_direct_simulation_either_side_of_the_fold(branch):
+def test_newton_on_the_map_converges_just_above_the_fold_and_not_below(fold):
+    """Newton shooting on the RK4 stroboscopic map (independent of the continuation), from the fold's
+    orbit: a rotation 1e-6 above the fold, none 1e-6 below it (above, Newton takes 4 iterations)."""
+    pendulum, found = fold
+    x = found.branch.folds[0].orbit.x0
+    above = find_rotating_orbit(pendulum, harmonic_forcing(found.p + 1e-6, w=2.0, pendulum=pendulum),
+                                guess=(x[THETA], x[OMEGA]), max_iterations=12)
+    assert above.residual < 1e-9 and np.max(np.abs(above.floquet_multipliers)) == pytest.approx(1.0, abs=0.05)
+    with pytest.raises(ConfigError):
+        find_rotating_orbit(pendulum, harmonic_forcing(found.p - 1e-6, w=2.0, pendulum=pendulum),
+                            guess=(x[THETA], x[OMEGA]), max_iterations=12)
+
+
+def test_direct_simulation_either_side_of_the_fold(fold):
     """Just above the fold a start on the orbit keeps rotating; just below, from the same state, the
     rotation is lost (a brute-force check that does not use the shooting)."""
-    pendulum, cont = branch
-    k = int(np.argmin(cont.p))
-    start = np.array([[cont.theta0[k], cont.omega0[k]]])
+    pendulum, found = fold
+    x = found.branch.folds[0].orbit.x0
+    start = np.array([[x[THETA], x[OMEGA]]])
     turns = {}
     for dp in (+0.002, -0.002):
-        forcing = harmonic_forcing(cont.fold_p + dp, w=2.0, pendulum=pendulum)
+        forcing = harmonic_forcing(found.p + dp, w=2.0, pendulum=pendulum)
         end = stroboscopic_map(pendulum, [forcing], start, periods=300, steps_per_period=100)
         turns[dp] = (end[0, 0] - start[0, 0]) / (2 * math.pi)
     assert turns[0.002] == pytest.approx(300, abs=0.25)  # one revolution per period throughout
     assert abs(turns[-0.002]) < 290
+
+
+def test_no_fold_without_a_stable_rotation():
+    found = rotation_fold(presets.rig(0.01), 0.3, p_from=(0.05,))
+    assert not found.located and np.isnan(found.p) and found.branch is None and "no stable" in found.stop_reason

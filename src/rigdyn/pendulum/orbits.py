@@ -6,14 +6,16 @@ A period-1 rotation in the sense d (+1 anticlockwise, theta increasing) is a zer
     G(theta, omega) = P(theta, omega) - (theta + 2 pi d, omega),
 
 found by Newton's method with the Jacobian DP from central differences. The eigenvalues of DP at the
-zero are the Floquet multipliers (their product is exp(-(c/m) T) by Liouville's formula). Along p at
-fixed w the orbit is followed by pseudo-arclength continuation (Keller 1977; Kuznetsov, *Elements of
-Applied Bifurcation Theory*, 2004, sec. 10.2) through its fold, where a multiplier reaches +1 and the
-stable rotation is born: the rotation threshold.
+zero are the Floquet multipliers (their product is exp(-(c/m) T) by Liouville's formula). The map is
+computed on the compiled ensemble engine (RK4, ``steps_per_period`` steps per period), all perturbed
+states of one Jacobian in one ensemble call.
 
-The map is computed on the compiled ensemble engine (RK4, ``steps_per_period`` steps per period),
-all perturbed states of one Jacobian in one ensemble call. Everything is SI (rad, rad/s, s, m); p and w
-are the nondimensional amplitude and frequency of Eq. 6.3.
+Along p at fixed w the orbit is followed by the general pseudo-arclength continuation of hybrid
+orbits, :func:`rigdyn.analysis.continuation.continue_orbit`, through its fold, where a multiplier
+reaches +1 and the stable rotation is born: the rotation threshold (:func:`rotation_fold`).
+
+Everything is SI (rad, rad/s, s, m); p and w are the nondimensional amplitude and frequency of
+Eq. 6.3 (p = A Omega^2 / g, w = Omega / w_n).
 """
 
 from __future__ import annotations
@@ -21,18 +23,20 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from rigdyn.analysis.continuation import Continuation, continue_orbit
 from rigdyn.analysis.poincare import section_crossings
 from rigdyn.errors import ConfigError, Status
 from rigdyn.integrate.ensemble import simulate_ensemble
 from rigdyn.pendulum.control import FOURIER_HARMONICS
-from rigdyn.pendulum.model import (OMEGA, THETA, HarmonicForcing, PendulumParams, PendulumRigParams,
+from rigdyn.pendulum.model import (FORCING, OMEGA, THETA, HarmonicForcing, PendulumParams, PendulumRigParams,
                                    harmonic_forcing, initial_state, pendulum_system)
 
-__all__ = ["Continuation", "RotatingOrbit", "continue_in_p", "find_rotating_orbit", "stroboscopic_map"]
+__all__ = ["RotatingOrbit", "RotationFold", "find_rotating_orbit", "rotation_fold", "stroboscopic_map"]
 
 TWO_PI = 2.0 * math.pi
 STEPS_PER_PERIOD = 1000  # RK4 steps per forcing period: map error ~1e-10 rad at 2 Hz
@@ -79,31 +83,21 @@ def stroboscopic_map(pendulum: PendulumParams, forcings: list[HarmonicForcing], 
     return out
 
 
-def _residual_and_jacobian(pendulum, forcing, v, direction, steps, dp=None):
-    """G at v = (theta, theta'_nd[, p]) and its derivatives, from one ensemble call.
+def _residual_and_jacobian(pendulum, forcing, v, direction, steps):
+    """G at v = (theta, theta'_nd), its Jacobian and the monodromy DP, from one ensemble call.
 
-    theta' is scaled by w_n so both unknowns are O(1). With ``dp`` the last column is dG/dp."""
+    theta' is scaled by w_n so both unknowns are O(1)."""
     w_n = pendulum.natural_frequency
     h = DIFFERENCE_STEP
     theta, velocity = v[0], v[1]
-    offsets = [(0, 0, 0), (h, 0, 0), (-h, 0, 0), (0, h, 0), (0, -h, 0)]
-    if dp is not None:
-        offsets += [(0, 0, dp), (0, 0, -dp)]
-    base_p = v[2] if dp is not None else None
-    forcings, states = [], []
-    for a, b, c in offsets:
-        f = forcing if base_p is None else harmonic_forcing(base_p + c, frequency=forcing.frequency, pendulum=pendulum)
-        forcings.append(f)
-        states.append((theta + a, (velocity + b) * w_n))
-    images = stroboscopic_map(pendulum, forcings, np.array(states), steps_per_period=steps)
+    offsets = [(0, 0), (h, 0), (-h, 0), (0, h), (0, -h)]
+    states = np.array([(theta + a, (velocity + b) * w_n) for a, b in offsets])
+    images = stroboscopic_map(pendulum, [forcing] * len(offsets), states, steps_per_period=steps)
     scaled = np.column_stack([images[:, 0], images[:, 1] / w_n])
-    start = np.array([[theta + a + TWO_PI * direction, velocity + b] for a, b, _ in offsets])
+    start = np.array([[theta + a + TWO_PI * direction, velocity + b] for a, b in offsets])
     g = scaled - start
     monodromy = np.column_stack([(scaled[1] - scaled[2]) / (2 * h), (scaled[3] - scaled[4]) / (2 * h)])
-    jac = monodromy - np.eye(2)
-    if dp is not None:
-        jac = np.column_stack([jac, (g[5] - g[6]) / (2 * dp)])
-    return g[0], jac, monodromy
+    return g[0], monodromy - np.eye(2), monodromy
 
 
 @dataclass(frozen=True)
@@ -291,150 +285,154 @@ def _describe(pendulum, forcing, direction, v, residual, iterations, monodromy, 
 
 
 @dataclass(frozen=True)
-class Continuation:
-    """A branch of period-1 rotating orbits along p at fixed w, and its fold.
+class RotationFold:
+    """The fold in p of the period-1 rotation at one w, and the branch of rotations that leads to it.
 
     Attributes
     ----------
-    p : array
-        Nondimensional amplitude along the branch [1].
-    theta0, omega0 : arrays
-        Section points [rad, rad/s].
-    multipliers : array (n, 2) complex
-        Floquet multipliers along the branch.
-    fold_p : float
-        p at the fold (NaN when none was passed): the smallest p with a period-1 rotation.
-    fold_multipliers : array (2,) complex
-        Multipliers at the fold (one of them +1 up to the continuation's accuracy).
-    status : Status
-        SUCCESS, or NO_CONVERGENCE when the corrector failed before the fold.
+    w : float
+        Forcing frequency ratio w = Omega / w_n [1].
+    p : float
+        Nondimensional forcing amplitude at the fold [1]: the smallest p with a period-1 rotation of
+        this branch. NaN when none was located.
+    multipliers : array (2,) complex
+        Floquet multipliers of (theta, omega) at the fold, largest modulus first; one of them is +1
+        there. NaN when no fold was located.
+    start : RotatingOrbit or None
+        The stable rotation the branch starts from (None: no rotation found at any start amplitude).
+    branch : rigdyn.analysis.continuation.Continuation or None
+        The branch from the start down to the fold and a point or two beyond it, as
+        :func:`rigdyn.analysis.continuation.continue_orbit` gives it: parameter ``p`` [1], each orbit's
+        ``x0`` the full state at forcing phase 0 [rad, rad/s, s, s, rad, rad/s, rad/s^2], its
+        ``multipliers`` those of (theta, omega).
+    stop_reason : str
+        Why the continuation ended.
     """
 
     w: float
-    p: np.ndarray
-    theta0: np.ndarray
-    omega0: np.ndarray
+    p: float
     multipliers: np.ndarray
-    fold_p: float
-    fold_multipliers: np.ndarray
-    status: Status
+    start: RotatingOrbit | None
+    branch: Continuation | None
+    stop_reason: str
 
     @property
-    def stable(self) -> np.ndarray:
-        return np.all(np.abs(self.multipliers) < 1.0, axis=1)
+    def located(self) -> bool:
+        """Whether a fold was located."""
+        return bool(np.isfinite(self.p))
 
 
-def _tangent(jac3, previous):
-    """Unit null vector of the 2 x 3 Jacobian, oriented along ``previous``."""
-    _, _, vt = np.linalg.svd(jac3)
-    t = vt[-1]
-    return t if np.dot(t, previous) >= 0 else -t
+FOLD_STEP = 0.03  # initial arclength step of the fold's continuation, in the scaled unknowns (theta, omega, p)
 
 
-def continue_in_p(pendulum: PendulumParams, orbit: RotatingOrbit, *, p_min: float = 0.0, step: float = 0.02,
-                  max_steps: int = 200, steps_per_period: int = STEPS_PER_PERIOD, tol: float = 1e-9,
-                  fold_tol: float = 1e-7) -> Continuation:
-    """Follow a rotating orbit towards smaller p at its w, by pseudo-arclength continuation.
+def rotation_fold(pendulum: PendulumParams, w: float, *, p_from: float | Sequence[float] = 0.2, direction: int = 1,
+                  p_min: float = 0.0, step: float = FOLD_STEP, max_step: float | None = None,
+                  points_per_run: int = 4, max_points: int = 200, tol: float = 1e-8, rtol: float = 1e-9,
+                  atol: float = 1e-10, locate_tol: float = 1e-3) -> RotationFold:
+    """The fold in p of the period-1 rotation at the frequency ratio ``w``: where the rotation is born.
+
+    The stable rotation is found by :func:`find_rotating_orbit` at the first amplitude of ``p_from``
+    that has one, and followed towards smaller p by the general hybrid-orbit continuation
+    :func:`rigdyn.analysis.continuation.continue_orbit` on the pendulum's :class:`rigdyn.System`
+    (unknowns theta and omega; theta and the forcing phase advance by 2 pi per forcing period) until
+    dp/ds changes sign: the fold, where a Floquet multiplier passes +1. Below it no period-1 rotation
+    exists. The continuation runs ``points_per_run`` points at a time, each run starting where the
+    last ended, so that it stops within a few points of the fold instead of following the unstable
+    branch back up to the start.
 
     Parameters
     ----------
     pendulum : PendulumParams
-        The pendulum (SI).
-    orbit : RotatingOrbit
-        The starting orbit (its forcing fixes the frequency).
+        The pendulum (SI: m, m/s^2, kg/s, ...).
+    w : float
+        Forcing frequency ratio w = Omega / w_n [1] (Eq. 6.3).
+    p_from : float or sequence of float
+        Nondimensional forcing amplitudes p = A Omega^2 / g [1] at which a stable rotation is
+        looked for, in this order; the branch starts at the first that has one.
+    direction : {+1, -1}
+        Sense of rotation (+1: theta increasing); the fold of the mirror rotation is the same.
     p_min : float
-        Stop when the branch goes below this p [1].
-    step : float
-        Initial arclength step in (theta [rad], theta' / w_n, p).
-    max_steps : int
-        Continuation steps before stopping.
-    steps_per_period : int
-        RK4 steps per period of the shooting.
+        The continuation stops below this p [1] (no fold then).
+    step, max_step : float
+        Initial and largest arclength step in the scaled unknowns of
+        :func:`~rigdyn.analysis.continuation.continue_orbit` (theta and omega divided by their
+        largest magnitudes along the orbit, p as it is); ``max_step`` defaults to ``3 * step``.
+        Short steps keep the fold's secant search short.
+    points_per_run : int
+        Points of each run of the continuation (>= 2).
+    max_points : int
+        Points of the branch at most.
     tol : float
-        Corrector tolerance.
-    fold_tol : float
-        Arclength tolerance of the fold location.
+        Newton tolerance of the corrector (relative, on the unknowns).
+    rtol, atol : float
+        Integration tolerances of the flow and its variational equations. The defaults put the fold
+        within 1e-9 of the one at 1e-11 / 1e-12 (w = 1.7 to 2.6, gamma = 0.01), at a lower cost.
+    locate_tol : float
+        Tolerance of the fold's location in scaled arclength; p is stationary in arclength there,
+        so the default moves p by far less than 1e-9.
 
     Returns
     -------
-    Continuation
-        The branch, down to the fold (where dp/ds changes sign) and one step beyond it.
+    RotationFold
+        ``p`` and ``multipliers`` NaN, and ``stop_reason`` saying why, when no fold was located
+        (no stable rotation at any ``p_from``, or the continuation ended before a fold).
     """
-    w_n = pendulum.natural_frequency
-    forcing = orbit.forcing
-    frequency = forcing.frequency
-    p0 = forcing.amplitude * (TWO_PI * frequency) ** 2 / pendulum.gravity
-    d = orbit.direction
-
-    def jac_at(v):
-        g, jac, mono = _residual_and_jacobian(pendulum, forcing, v, d, steps_per_period, dp=1e-6)
-        return g, jac, mono
-
-    def correct(v_pred, tangent):
-        v = v_pred.copy()
-        for _ in range(12):
-            g, jac, mono = jac_at(v)
-            if not np.all(np.isfinite(g)):
-                return None
-            system = np.vstack([jac, tangent])
-            rhs = -np.concatenate([g, [np.dot(tangent, v - v_pred)]])
-            dv = np.linalg.solve(system, rhs)
-            v = v + dv
-            if np.linalg.norm(dv) < tol:
-                g, jac, mono = jac_at(v)
-                return v, jac, mono
-        return None
-
-    v = np.array([orbit.theta0, orbit.omega0 / w_n, p0])
-    _, jac, mono = jac_at(v)
-    tangent = _tangent(jac, np.array([0.0, 0.0, -1.0]))
-    points, multipliers = [v], [np.linalg.eigvals(mono)]
-    status = Status.SUCCESS
-    fold_p, fold_mult = math.nan, np.full(2, np.nan, dtype=complex)
-    ds = step
-    for _ in range(max_steps):
-        corrected = correct(v + ds * tangent, tangent)
-        if corrected is None:
-            ds /= 2
-            if ds < 1e-8:
-                status = Status.NO_CONVERGENCE
-                break
+    if points_per_run < 2:
+        raise ConfigError("points_per_run", points_per_run, "an integer >= 2")
+    starts = (p_from,) if np.ndim(p_from) == 0 else tuple(p_from)
+    none = np.full(2, np.nan, dtype=complex)
+    start = None
+    for p0 in starts:
+        try:
+            start = find_rotating_orbit(pendulum, harmonic_forcing(float(p0), w=w, pendulum=pendulum),
+                                        direction=direction)
+        except ConfigError:
             continue
-        v_new, jac_new, mono_new = corrected
-        tangent_new = _tangent(jac_new, tangent)
-        if tangent_new[2] > 0 > tangent[2]:  # dp/ds changed sign: the fold lies in this step
-            fold_p, fold_mult = _locate_fold(v, tangent, ds, correct, fold_tol)
-            points.append(v_new)
-            multipliers.append(np.linalg.eigvals(mono_new))
-            break
-        v, tangent = v_new, tangent_new
-        points.append(v)
-        multipliers.append(np.linalg.eigvals(mono_new))
-        if v[2] < p_min:
-            break
-        ds = min(ds * 1.5, step)
-    points = np.array(points)
-    return Continuation(w=TWO_PI * frequency / w_n, p=points[:, 2], theta0=(points[:, 0] + math.pi) % TWO_PI - math.pi,
-                        omega0=points[:, 1] * w_n, multipliers=np.array(multipliers), fold_p=float(fold_p),
-                        fold_multipliers=fold_mult, status=status)
+        break
+    if start is None:
+        return RotationFold(float(w), math.nan, none, None, None,
+                            f"no stable period-1 rotation found at p = {', '.join(f'{q:g}' for q in starts)}")
+    forcing = start.forcing
+    rate = TWO_PI * forcing.frequency
+    p_start = forcing.amplitude * rate**2 / pendulum.gravity
 
+    def set_p(system, p):
+        amplitude = p * pendulum.gravity / rate**2
+        return system.with_params(dataclasses.replace(system.params,
+                                                      forcing=system.params.forcing.replace(amplitude=amplitude)))
 
-def _locate_fold(v, tangent, ds, correct, fold_tol):
-    """Bisect the arclength step from v until dp/ds = 0 is bracketed within fold_tol."""
-    lo, hi = 0.0, ds
-    best = (v[2], None)
-    while hi - lo > fold_tol:
-        mid = 0.5 * (lo + hi)
-        corrected = correct(v + mid * tangent, tangent)
-        if corrected is None:
-            hi = mid
-            continue
-        v_mid, jac_mid, mono_mid = corrected
-        t_mid = _tangent(jac_mid, tangent)
-        best = (v_mid[2], mono_mid)
-        if t_mid[2] < 0:
-            lo = mid
-        else:
-            hi = mid
-    mult = np.linalg.eigvals(best[1]) if best[1] is not None else np.full(2, np.nan, dtype=complex)
-    return best[0], mult
+    system = pendulum_system(pendulum, forcing)
+    shift = np.zeros(system.n_states)
+    shift[[THETA, FORCING]] = TWO_PI * direction, TWO_PI
+    max_step = 3 * step if max_step is None else max_step
+    x, p, ds = initial_state(start.theta0, start.omega0, forcing), p_start, step
+    parameter, orbits, arclength, folds = [], [], [], []
+    reason = f"reached {max_points} points"
+    while True:
+        run = continue_orbit(set_p(system, p), x, "p", value=p, set_parameter=set_p, unknowns=[THETA, OMEGA],
+                             shift=shift, period=1.0 / forcing.frequency, bounds=(p_min, p), step=ds,
+                             max_step=max_step, max_points=points_per_run, direction=-1, tol=tol, rtol=rtol,
+                             atol=atol, locate_tol=locate_tol)
+        first = 1 if orbits else 0  # a later run starts on the last point of the one before
+        offset = arclength[-1] if arclength else 0.0
+        parameter += list(run.parameter[first:])
+        orbits += run.orbits[first:]
+        arclength += list(offset + run.arclength[first:])
+        reason = run.stop_reason
+        if run.folds:
+            folds = run.folds[:1]
+            break
+        if len(run.orbits) < points_per_run or np.any(np.diff(run.parameter) > 0):
+            break  # left the bounds, or the corrector failed, or p turned without a located fold
+        if len(orbits) >= max_points:
+            reason = f"reached {max_points} points without a fold"
+            break
+        x, p, ds = run.orbits[-1].x0, float(run.parameter[-1]), float(run.arclength[-1] - run.arclength[-2])
+    keep = int(np.argmin(parameter)) + 2 if folds else len(orbits)  # down to the fold and a point beyond
+    branch = Continuation("p", "1", np.array(parameter[:keep]), orbits[:keep], np.array(arclength[:keep]),
+                          folds=folds, stop_reason=reason if not folds else "located the fold",
+                          state_names=system.state_names, state_units=tuple(s.unit for s in system.states),
+                          system=system)
+    if not folds:
+        return RotationFold(float(w), math.nan, none, start, branch, reason)
+    return RotationFold(float(w), folds[0].parameter, folds[0].orbit.multipliers, start, branch, "located the fold")

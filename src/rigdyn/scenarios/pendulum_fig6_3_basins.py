@@ -5,9 +5,10 @@ anticlockwise rotation, period-2 oscillation, hanging rest or other from strobos
 end of the run (:mod:`rigdyn.analysis.rotation`, on the vector-lane engine via
 :mod:`rigdyn.pendulum.basins`). The printed p = 0.005 and 0.02 give no rotation in the scaling of
 Eq. 6.3 (spec): the period-1 rotation exists only above the fold of its branch, found here by
-pseudo-arclength continuation of the Newton-shooting orbit from p = 0.2 downwards (the rotation
-threshold). The figure's structure is reproduced at p = 0.08 and 0.2. Velocities are SI [rad/s] in
-the Dataset, with the nondimensional theta' = omega / w_n beside them.
+pseudo-arclength continuation of the Newton-shooting orbit from p = 0.2 downwards
+(:func:`rigdyn.pendulum.orbits.rotation_fold`, the rotation threshold). The figure's structure is
+reproduced at p = 0.08 and 0.2. Velocities are SI [rad/s] in the Dataset, with the nondimensional
+theta' = omega / w_n beside them.
 """
 
 from __future__ import annotations
@@ -27,7 +28,8 @@ from rigdyn.pendulum import presets
 from rigdyn.pendulum.basins import cell_centres, pendulum_basins
 from rigdyn.core.system import Params
 from rigdyn.pendulum.model import RIG_LENGTH, PendulumParams, harmonic_forcing
-from rigdyn.pendulum.orbits import continue_in_p, find_rotating_orbit
+from rigdyn.pendulum.model import OMEGA, THETA
+from rigdyn.pendulum.orbits import FOLD_STEP, RotationFold, find_rotating_orbit, rotation_fold
 from rigdyn.plots import pendulum as plots
 from rigdyn.scenarios.base import Quantity, provenance, setup_of
 from rigdyn.scenarios.registry import register
@@ -53,7 +55,7 @@ class BasinsConfig(Config):
     extend: int = pydantic.Field(2, ge=0, le=20)  # extra runs of the same length for unsettled points
     rest_amplitude: pydantic.PositiveFloat = 0.1  # [rad]
     continuation_from_p: pydantic.PositiveFloat = 0.2  # p at which the rotating orbit is found, then continued [1]
-    continuation_step: pydantic.PositiveFloat = 0.05  # arclength step in (theta, theta', p)
+    continuation_step: pydantic.PositiveFloat = FOLD_STEP  # initial arclength step (scaled theta, omega, p)
 
     @pydantic.field_validator("p_values")
     @classmethod
@@ -78,16 +80,25 @@ def _attrs(units, long_name):
     return {"units": units, "long_name": long_name}
 
 
-def _stable_orbit(pendulum, forcing, p, branch) -> tuple[float, float, float]:
+def _branch(fold: RotationFold) -> dict[str, np.ndarray]:
+    """The branch of ``fold`` as arrays: p [1], theta0 [rad] in [-pi, pi), omega0 [rad/s], multipliers."""
+    orbits = fold.branch.orbits
+    theta = np.array([o.x0[THETA] for o in orbits])
+    return {"p": fold.branch.parameter, "theta0": (theta + math.pi) % (2 * math.pi) - math.pi,
+            "omega0": np.array([o.x0[OMEGA] for o in orbits]), "multipliers": np.array([o.multipliers for o in orbits]),
+            "stable": np.array([o.stable for o in orbits])}
+
+
+def _stable_orbit(pendulum, forcing, p, fold: RotationFold, branch) -> tuple[float, float, float]:
     """(theta0, omega0, largest |multiplier|) of the stable rotation at p, NaN below the fold.
 
     Newton starts from the stable part of the branch nearest in p."""
-    stable = np.flatnonzero(branch.stable)
-    if not np.isfinite(branch.fold_p) or p <= branch.fold_p or stable.size == 0:
+    stable = np.flatnonzero(branch["stable"])
+    if not fold.located or p <= fold.p or stable.size == 0:
         return (np.nan, np.nan, np.nan)
-    k = stable[np.argmin(np.abs(branch.p[stable] - p))]
+    k = stable[np.argmin(np.abs(branch["p"][stable] - p))]
     try:
-        orbit = find_rotating_orbit(pendulum, forcing, guess=(branch.theta0[k], branch.omega0[k]))
+        orbit = find_rotating_orbit(pendulum, forcing, guess=(branch["theta0"][k], branch["omega0"][k]))
     except ConfigError:
         return (np.nan, np.nan, np.nan)
     return (orbit.theta0, orbit.omega0, float(np.max(np.abs(orbit.floquet_multipliers))))
@@ -98,8 +109,11 @@ def basins_dataset(config: BasinsConfig, *, workers: int) -> xr.Dataset:
     pendulum = config.pendulum()
     w_n = pendulum.natural_frequency
     theta, velocity_nd = cell_centres(config.n_theta, config.n_velocity, config.velocity_max)
-    start = find_rotating_orbit(pendulum, harmonic_forcing(config.continuation_from_p, w=config.w, pendulum=pendulum))
-    branch = continue_in_p(pendulum, start, step=config.continuation_step)
+    fold = rotation_fold(pendulum, config.w, p_from=config.continuation_from_p, step=config.continuation_step)
+    if fold.branch is None:
+        raise ConfigError("continuation_from_p", config.continuation_from_p, f"an amplitude with a stable rotation "
+                          f"({fold.stop_reason})")
+    branch = _branch(fold)
     labels, fractions, orbit_points = [], [], []
     for p in config.p_values:
         forcing = harmonic_forcing(p, w=config.w, pendulum=pendulum)
@@ -109,7 +123,7 @@ def basins_dataset(config: BasinsConfig, *, workers: int) -> xr.Dataset:
                                  rest_amplitude=config.rest_amplitude, extend=config.extend, workers=workers)
         labels.append(basins.labels)
         fractions.append([basins.fraction(k) for k in range(-1, len(MOTION_NAMES))])
-        orbit_points.append(_stable_orbit(pendulum, forcing, p, branch))
+        orbit_points.append(_stable_orbit(pendulum, forcing, p, fold, branch))
     label_values = list(range(-1, len(MOTION_NAMES)))
     ds = xr.Dataset(
         {
@@ -126,12 +140,12 @@ def basins_dataset(config: BasinsConfig, *, workers: int) -> xr.Dataset:
             "orbit_omega0": (("p",), [o[1] for o in orbit_points], _attrs("rad/s", "its angular velocity")),
             "orbit_multiplier_modulus": (("p",), [o[2] for o in orbit_points],
                                          _attrs("1", "largest |Floquet multiplier| of that orbit")),
-            "branch_theta0": (("branch",), branch.theta0, _attrs("rad", "rotating orbit along the branch, theta")),
-            "branch_omega0": (("branch",), branch.omega0, _attrs("rad/s", "rotating orbit along the branch, omega")),
-            "branch_multiplier_modulus": (("branch", "multiplier"), np.abs(branch.multipliers),
+            "branch_theta0": (("branch",), branch["theta0"], _attrs("rad", "rotating orbit along the branch, theta")),
+            "branch_omega0": (("branch",), branch["omega0"], _attrs("rad/s", "rotating orbit along the branch, omega")),
+            "branch_multiplier_modulus": (("branch", "multiplier"), np.abs(branch["multipliers"]),
                                           _attrs("1", "|Floquet multipliers| along the branch")),
-            "rotation_threshold_p": ((), branch.fold_p, _attrs("1", "p at the fold of the period-1 rotation")),
-            "fold_multiplier": (("multiplier",), np.real(branch.fold_multipliers),
+            "rotation_threshold_p": ((), fold.p, _attrs("1", "p at the fold of the period-1 rotation")),
+            "fold_multiplier": (("multiplier",), np.real(fold.multipliers),
                                 _attrs("1", "Floquet multipliers at the fold (real part)")),
             "natural_frequency": ((), w_n, _attrs("rad/s", "w_n = sqrt(g / l)")),
             "gamma": ((), config.gamma, _attrs("1", "nondimensional damping")),
@@ -143,11 +157,12 @@ def basins_dataset(config: BasinsConfig, *, workers: int) -> xr.Dataset:
             "velocity_nd": ("velocity", velocity_nd, _attrs("1", "initial theta' = omega / w_n")),
             "theta": ("theta", theta, _attrs("rad", "initial angle")),
             "label_value": ("label_value", label_values, _attrs("1", "basin label (-1 other)")),
-            "branch_p": ("branch", branch.p, _attrs("1", "p along the rotating branch")),
+            "branch_p": ("branch", branch["p"], _attrs("1", "p along the rotating branch")),
             "multiplier": ("multiplier", [0, 1], _attrs("1", "multiplier index")),
         },
     )
-    return ds.assign_attrs(provenance(config) | {"branch_status": branch.status.name})
+    return ds.assign_attrs(provenance(config) | {"branch_status": "SUCCESS" if fold.located else "NO_FOLD",
+                                                 "branch_stop_reason": fold.stop_reason})
 
 
 def _share(ds, p, label):
@@ -161,7 +176,7 @@ class PendulumBasins:
     Config = BasinsConfig
 
     def quick_config(self) -> BasinsConfig:
-        return BasinsConfig(n_theta=20, n_velocity=20, periods=50, record=12, extend=1, continuation_step=0.08)
+        return BasinsConfig(n_theta=20, n_velocity=20, periods=50, record=12, extend=1)
 
     def run(self, config: BasinsConfig, *, workers: int) -> xr.Dataset:
         return basins_dataset(config, workers=workers)

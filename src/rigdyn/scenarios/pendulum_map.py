@@ -4,8 +4,9 @@ At every point of a grid of forcing amplitudes p and frequencies w (nondimension
 initial states (theta, theta' / w_n) is run on the lane engine and classified as in Fig. 6.3; the map is
 the share that ends in a period-1 rotation (either sense). Drawn over it: the fold of the period-1
 rotation, where the stable rotation is born, found at every w by pseudo-arclength continuation in p
-(:func:`rigdyn.pendulum.orbits.continue_in_p`). Below the fold no period-1 rotation exists, so no
-initial state can end in one. Both the map's points and the folds are members of execute jobs.
+(:func:`rigdyn.pendulum.orbits.rotation_fold`, on the general hybrid-orbit continuation). Below the
+fold no period-1 rotation exists, so no initial state can end in one. Both the map's points and the
+folds are members of execute jobs.
 """
 
 from __future__ import annotations
@@ -19,13 +20,12 @@ import xarray as xr
 
 from rigdyn.config import Config, distinct
 from rigdyn.core.system import Params, Variable
-from rigdyn.errors import ConfigError
 from rigdyn.execute import Axis, Execution, map_dataset, parameter_map_job
 from rigdyn.execute.job import Job
 from rigdyn.pendulum import presets
 from rigdyn.pendulum.basins import cell_centres, pendulum_basins
 from rigdyn.pendulum.model import PendulumParams, harmonic_forcing
-from rigdyn.pendulum.orbits import continue_in_p, find_rotating_orbit
+from rigdyn.pendulum.orbits import FOLD_STEP, rotation_fold
 from rigdyn.scenarios.base import Quantity, provenance
 from rigdyn.scenarios.registry import register
 
@@ -53,7 +53,7 @@ class RotationMapConfig(Config):
     steps_per_period: int = pydantic.Field(100, ge=10)  # RK4 steps per forcing period
     record: int = pydantic.Field(16, ge=4)  # last periods handed to the classifier
     continuation_from_p: tuple[pydantic.PositiveFloat, ...] = (0.3, 0.5, 0.8)  # where to look for a rotation
-    continuation_step: pydantic.PositiveFloat = 0.05  # arclength step in (theta, theta', p)
+    continuation_step: pydantic.PositiveFloat = FOLD_STEP  # initial arclength step (scaled theta, omega, p)
 
     @pydantic.field_validator("p_values", "w_values")
     @classmethod
@@ -95,15 +95,9 @@ def fold_members(config: RotationMapConfig, members: np.ndarray, seed: int) -> d
     """The fold p of the period-1 rotation at each w of ``members`` (indices into ``w_values``)."""
     pendulum = config.pendulum()
     folds = np.full(len(members), np.nan)
-    for i, member in enumerate(members):
-        w = config.w_values[int(member)]
-        for p_from in config.continuation_from_p:  # a stable rotation at the first amplitude that has one
-            try:
-                start = find_rotating_orbit(pendulum, harmonic_forcing(p_from, w=w, pendulum=pendulum))
-            except ConfigError:
-                continue
-            folds[i] = continue_in_p(pendulum, start, step=config.continuation_step).fold_p
-            break
+    for i, member in enumerate(members):  # from a stable rotation at the first amplitude that has one
+        folds[i] = rotation_fold(pendulum, config.w_values[int(member)], p_from=config.continuation_from_p,
+                                 step=config.continuation_step).p
     return {"fold_p": folds}
 
 
