@@ -30,10 +30,10 @@ import dataclasses
 import functools
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from rigdyn.core.codegen import compile_module
 from rigdyn.core.system import System
 from rigdyn.errors import ConfigError
 from rigdyn.integrate.solve import solve
@@ -181,44 +181,50 @@ def _saltation(kernels: _Kernels, guard: int, t: float, x_before, x_after, mode_
     return dr + np.outer(f_plus - dr @ f_minus - dr_dt, grad) / rate
 
 
+_VARIATIONAL = """
+@jit
+def field(t, x, p, xd, z, nu, out):
+    u = np.zeros(nu)
+    {law}
+    rhs(t, x, u, p, out)
+
+
+@jit
+def augmented(t, y, p, xd, z, nu, scale):
+    n = scale.size
+    x = y[:n].copy()
+    dy = np.empty_like(y)
+    f = np.empty(n)
+    field(t, x, p, xd, z, nu, f)
+    dy[:n] = f
+    jac = np.empty((n, n))
+    fp, fm = np.empty(n), np.empty(n)
+    for j in range(n):
+        h = FD * max(abs(x[j]), scale[j])
+        xj = x[j]
+        x[j] = xj + h
+        field(t, x, p, xd, z, nu, fp)
+        x[j] = xj - h
+        field(t, x, p, xd, z, nu, fm)
+        x[j] = xj
+        for i in range(n):
+            jac[i, j] = (fp[i] - fm[i]) / (2.0 * h)
+    dy[n:] = (jac @ y[n:].reshape((n, n))).ravel()
+    return dy
+"""
+
+
 @functools.cache
 def _variational_field(rhs, input_law):
     """A compiled ``(t, y, p, xd, z, nu, scale) -> dy`` of the state and its variational equations
     ``Phi' = J Phi`` for one mode (J by central differences, steps as :func:`_central`): one call per
-    stage of the variational integration instead of 2 n + 1 calls of the mode's kernels from Python."""
-
-    @numba.njit
-    def field(t, x, p, xd, z, nu, out):
-        u = np.zeros(nu)
-        if input_law is not None:
-            input_law(t, x, xd, z, p, u)
-        rhs(t, x, u, p, out)
-
-    @numba.njit
-    def augmented(t, y, p, xd, z, nu, scale):
-        n = scale.size
-        x = y[:n].copy()
-        dy = np.empty_like(y)
-        f = np.empty(n)
-        field(t, x, p, xd, z, nu, f)
-        dy[:n] = f
-        jac = np.empty((n, n))
-        fp, fm = np.empty(n), np.empty(n)
-        for j in range(n):
-            h = _FD * max(abs(x[j]), scale[j])
-            xj = x[j]
-            x[j] = xj + h
-            field(t, x, p, xd, z, nu, fp)
-            x[j] = xj - h
-            field(t, x, p, xd, z, nu, fm)
-            x[j] = xj
-            for i in range(n):
-                jac[i, j] = (fp[i] - fm[i]) / (2.0 * h)
-        phi = y[n:].reshape((n, n))
-        dy[n:] = (jac @ phi).ravel()
-        return dy
-
-    return augmented
+    stage of the variational integration instead of 2 n + 1 calls of the mode's kernels from Python.
+    Written out by :mod:`rigdyn.core.codegen`, so that its machine code is cached on disk like the
+    integrators'."""
+    kernels = {"rhs": rhs} | ({} if input_law is None else {"law": input_law})
+    law = "" if input_law is None else "law(t, x, xd, z, p, u)"
+    module = compile_module("variational", _VARIATIONAL.format(law=law), kernels, {"FD": _FD})
+    return module.augmented
 
 
 def _segment_variation(kernels: _Kernels, mode: int, t_a: float, t_b: float, x_a: np.ndarray,

@@ -290,7 +290,9 @@ class RotorContinuation:
         labelled = branches(config, results["up"], (float(omegas[0]), float(omegas[-1])))
         branch_ds = branch_dataset(labelled)
         sweeps = sweeps_dataset(results)
-        ds = xr.merge([sweeps, branch_ds, end_orbits(config, window_ends(sweeps), labelled)], combine_attrs="drop")
+        ds = sweeps.copy()
+        ds.update(branch_ds)
+        ds.update(end_orbits(config, window_ends(sweeps), labelled))
         w_g = grazing_speed(config.rig().params())
         ds["grazing_frequency"] = _var((), math.nan if w_g is None else w_g, "rad/s",
                                        "closed-form grazing frequency of the no-contact orbit (NaN: none)")
