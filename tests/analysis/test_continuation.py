@@ -265,6 +265,22 @@ def test_the_section_moves_when_an_impact_reaches_it():
     assert np.all(np.diff(branch.parameter) < 0)
 
 
+def test_a_complex_pair_leaving_the_unit_circle_is_a_neimark_sacker_point():
+    """The forced linear oscillator's periodic response has the multipliers exp(lambda T),
+    lambda = -zeta +- i sqrt(1 - zeta^2): a complex pair that crosses the unit circle at zeta = 0 with
+    the angle T mod 2 pi (T = 2 pi / w)."""
+    w = 0.7
+    T = 2 * np.pi / w
+    system = oscillator(zeta=0.05, a=0.2, w=w, d=10.0)
+    branch = continue_orbit(system, harmonic_response(0.05, 0.2, w), "zeta", period=T, bounds=(-0.05, 0.06),
+                            step=0.02, direction=-1, max_points=30)
+    assert [k for k, _ in branch.special_points()] == ["neimark-sacker"], branch.special_points()
+    ns = branch.neimark_sackers[0]
+    assert abs(ns.parameter) < 1e-8
+    assert abs(ns.angle - abs(np.angle(np.exp(1j * T)))) < 1e-6
+    assert np.all(branch.stable == (branch.parameter > 0))
+
+
 def test_the_period_one_bounce_period_doubles_where_the_impact_map_says():
     """Ball on a table y = A sin(w t), restitution r: the period-1 orbit's impact map (t, v) has
     det = r^2 and trace 1 + r^2 - (1 + r)^2 G sin(phi), G = A w^2 / g, with G cos(phi) = pi (1 - r) / (1 + r);
