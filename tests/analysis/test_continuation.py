@@ -162,7 +162,7 @@ def test_continuation_in_the_amplitude_locates_the_grazing():
     assert ds["a"].attrs["units"] == "m" and ds["period"].attrs["units"] == "s"
     assert ds["grazing_a"].values[0] == pytest.approx(a_graze, abs=1e-6)
     assert all("units" in ds[v].attrs and "long_name" in ds[v].attrs for v in ds.variables)
-    assert ds.attrs["system"] == "impact_oscillator" and ds.attrs["stop_reason"].startswith("left the bounds")
+    assert ds.attrs["system"] == "impact_oscillator" and ds.attrs["stop_reason"].startswith("reached the bound")
 
 
 @dataclass(frozen=True)

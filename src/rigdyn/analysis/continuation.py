@@ -445,7 +445,18 @@ def _follow(prob: _Problem, y: np.ndarray, tau: np.ndarray, s: _Settings, unit: 
     located_from = -1
     reason = f"reached {s.max_points} points"
     while len(orbits) < s.max_points:
-        y_new, its = _correct(prob, y, tau, ds, s.scale, s.tol, s.max_iter)
+        # a step that would leave the bounds ends on them: the system is not evaluated outside them
+        p_next = y[n] + ds * s.scale[n] * tau[n]
+        bound = hi if p_next > hi else lo if p_next < lo else None
+        if bound is not None:
+            ds = (bound - y[n]) / (s.scale[n] * tau[n])
+            if ds < s.min_step:
+                reason = f"reached the bound {name} = {bound:.12g}"
+                break
+            x_b, its = _fixed(prob, y[:n] + ds * s.scale[:n] * tau[:n], bound, s.tol, s.max_iter)
+            y_new = None if x_b is None else np.append(x_b, bound)
+        else:
+            y_new, its = _correct(prob, y, tau, ds, s.scale, s.tol, s.max_iter)
         if y_new is None:
             if (orbits[-1].min_clearance < np.inf and located_from != len(orbits)
                     and not _grazings_near(found["grazings"], y[n], s.locate_tol)):
@@ -478,8 +489,8 @@ def _follow(prob: _Problem, y: np.ndarray, tau: np.ndarray, s: _Settings, unit: 
         values.append(y_new[n])
         arc.append(arc[-1] + ds)
         y, tau = y_new, tau_new
-        if not lo <= y[n] <= hi:
-            reason = f"left the bounds at {name} = {y[n]:.12g}"
+        if bound is not None and y_new is not None:
+            reason = f"reached the bound {name} = {y[n]:.12g}"
             break
         moved = prob.retimed(y[:n], y[n], orbit_new.event_t)
         if moved is not None:

@@ -192,7 +192,7 @@ def test_branch_dataset_and_legs(branch):
     np.testing.assert_allclose(ds.multiplier.values, 0.0, atol=1e-9)  # every point sticks
     assert np.all(ds.stick_duration.values > 0)
     # both legs: down to the lower bound 0.5 rad/s (no failure), up to the vanishing of the stick phase
-    assert branch.stop_reason_down.startswith("left the bounds") and branch.top_speed[0] < 0.5
+    assert branch.stop_reason_down.startswith("reached the bound") and branch.top_speed[0] == 0.5
     assert "the stick phase vanishes" in branch.stop_reason_up
     start = int(np.flatnonzero(branch.leg == 0)[0])
     assert branch.top_speed[start] == PARAMS.top_speed
