@@ -266,8 +266,9 @@ def _unmatched_why(ds: xr.Dataset, name: str, label: str, nearest: str) -> str:
                 f"{decay:.2g} of itself and the step is not classified as settled (critical slowing down next "
                 "to the located point)")
     return (f"unmatched: {nearest}; the {label} orbit at the end is stable (largest multiplier modulus {mu:.3f}, "
-            f"a disturbance shrinks to {decay:.1e} over the transient): the sweep follows a coexisting attractor "
-            "there and the window ends where that attractor does, which no point of this branch marks")
+            f"a disturbance shrinks to {decay:.1e} over the transient): the sweep is on another attractor there "
+            "(a coexisting one, or a slow departure from an orbit that has just lost its stability), and the "
+            "window ends where that motion does, which no point of this branch marks")
 
 
 @register
