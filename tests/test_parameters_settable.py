@@ -86,6 +86,12 @@ for _case in "abcdef":
             "a column of the Table 4.3 row the case names (the scenario reproduces the table); own settings run "
             "in fig4.11-fig4.21 with a [controller] table")
 
+EXEMPT_IN["continuation.drill_stick_slip", "plant", "top_amplitude"] = (
+    "0: the top speed is constant, so the stick-slip orbit is autonomous and can be continued in it")
+for _field in ("top_frequency", "top_phase"):
+    EXEMPT_IN["continuation.drill_stick_slip", "plant", _field] = (
+        "of the top-speed perturbation, which is off (top_amplitude 0): it acts on nothing")
+
 for _name in ("controller_none", "controller_tdf"):
     EXEMPT_IN["fig6.10", _name, "excitation_noise"] = (
         "the listed parameters are those of the first run, noise on the control (noise_on[0]); the run with "

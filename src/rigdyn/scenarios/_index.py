@@ -35,6 +35,8 @@ SCENARIOS: tuple[tuple[str, str, str], ...] = (
      'Stability charts of the delayed drill-string loops: simulated growth against the characteristic roots'),
     ('map.drill_stick_slip', 'drill_stick_slip_map',
      'Stick-slip map of the 2-DOF drill-string over motor torque and weight on bit, from rest and from steady drilling'),
+    ('continuation.drill_stick_slip', 'drill_continuation',
+     "The 1-DOF drill-string's stick-slip orbit continued in the top speed: where the stick phase vanishes"),
     ('rotor.linear', 'rotor_linear',
      'Rotor model without contact against the closed-form unbalance response; grazing frequency'),
     ('table5.3', 'rotor_fig5_14',
