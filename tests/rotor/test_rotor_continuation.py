@@ -13,7 +13,7 @@ from rigdyn.analysis.bifurcation import ResponseKind, Window
 from rigdyn.analysis.continuation import periodic_orbit
 from rigdyn.integrate.solve import solve
 from rigdyn.rotor import jeffcott_rotor, linear_steady_state
-from rigdyn.scenarios.rotor_continuation import ROTOR_STATES, _end, _start
+from rigdyn.scenarios.rotor_sweep_continuation import ROTOR_STATES, _end, _start
 from rigdyn.scenarios.rotor_common import RotorConfig
 
 

@@ -2,7 +2,7 @@
 
 A branch is drawn from its stroboscopic samples against the parameter: stable stretches solid, unstable
 ones dashed, each branch in its own colour; located points (folds, period doublings, Neimark-Sacker
-points, grazings) as markers. The arrays come from a Dataset (see ``rigdyn.scenarios.rotor_continuation``).
+points, grazings) as markers. The arrays come from a Dataset (see ``rigdyn.scenarios.rotor_sweep_continuation``).
 """
 
 from __future__ import annotations

@@ -45,7 +45,7 @@ SCENARIOS: tuple[tuple[str, str, str], ...] = (
      'Rotor bifurcation diagram, orbits in the clearance and time histories (Fig. 5.14, model)'),
     ('map.rotor', 'rotor_maps',
      'Rotor response maps over spin speed and unbalance or clearance, with the closed-form grazing speed'),
-    ('continuation.rotor', 'rotor_continuation',
+    ('continuation.rotor', 'rotor_sweep_continuation',
      'Rotor orbits continued in spin speed: folds, period doublings and grazings at the sweep\'s window ends'),
     ('fig6.3', 'pendulum_fig6_3_basins',
      'Basins of attraction at w = 2, gamma = 0.01, and the p above which the pendulum can rotate'),

@@ -204,7 +204,8 @@ def window_ends(ds: xr.Dataset) -> dict[str, tuple[str, float, float]]:
             ends[f"down_{key}_lowest"] = (label, _end(w), local_step(ascending, w.last))
         no_impact = [w for w in down if w.label == "no impact"]
         if no_impact:
-            ends["down_no_impact_from"] = ("no impact", _start(no_impact[-1]), local_step(ascending, no_impact[-1].first))
+            last = no_impact[-1]
+            ends["down_no_impact_from"] = ("no impact", _start(last), local_step(ascending, last.first))
     return ends
 
 
@@ -313,7 +314,8 @@ class RotorContinuation:
             nearest = (f"the nearest located point is a {kinds[j]} at {located:.4f} rad/s ({located - value:+.3f} "
                        "rad/s)" if j >= 0 else "no point was located")
             q[f"{name}_rad_s"] = Quantity(
-                None, located, "rad/s", None, ok=ok, explanation=None if ok else _unmatched_why(ds, name, label, nearest),
+                None, located, "rad/s", None, ok=ok,
+                explanation=None if ok else _unmatched_why(ds, name, label, nearest),
                 claim=f"{name.split('_')[0]}ward sweep: the {label} window's end at {value:.3f} rad/s lies within one "
                       f"sweep step ({step:.3g} rad/s) of a located fold, period doubling, Neimark-Sacker point or "
                       "grazing; value: the nearest located point")
