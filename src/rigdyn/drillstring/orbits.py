@@ -395,8 +395,10 @@ def stick_slip_branch(params: OneDofParams, bounds: tuple[float, float], *, step
     up = legs[1]
     reason_up = up.stop_reason
     vanish = period_v = wmax_v = math.nan
-    last_up = [r for r in rows if r[1] >= 0][-1]
-    if last_up[2]["stick_duration"] > 0:
+    # the last upward point that still sticks (one next to the vanishing may measure a stick of 0)
+    sticking = [r for r in rows if r[1] >= 0 and r[2]["stick_duration"] > 0]
+    if sticking:
+        last_up = sticking[-1]
         found = _vanishing_speed(params, last_up[0], hi, locate_tol)
         if found is not None:
             vanish = found
