@@ -34,6 +34,8 @@ from rigdyn.integrate.ensemble import simulate_ensemble
 
 SWITCH_ON = 30.0
 W5_DT = 1e-3  # the spec's step [s]
+SAVE_S = 0.01  # the engine stores the state every SAVE_S [s]
+TAIL_S = 20.0  # the limit-cycle amplitude is taken over the last TAIL_S [s]
 
 
 def grid(n_speeds: int, n_gains: int) -> np.ndarray:
@@ -64,9 +66,9 @@ def run_w5(members: int = 1000, duration: float = 90.0, workers: int | None = 2)
             "result": amplitude, "settings": settings}
 
 
-def engine(settings: np.ndarray, duration: float, dt: float, workers: int | None) -> tuple[np.ndarray, float, float]:
-    """Peak-to-peak bit speed [rad/s] over the last 20 s of each member, the first call's time and the
-    run's time [s]."""
+def members(settings: np.ndarray):
+    """The loop, its parameter rows and initial states for the (w_d, lambda) settings (the members
+    the engine and the C reference integrate)."""
     base = smc_case(1, floor=ACTUATOR_FLOOR)
     loop = drill_loop(fig_4_8_params(), base, delay=ACTUATOR_DELAY)
     rows = np.repeat(loop.params.to_array()[None, :], len(settings), axis=0)
@@ -74,10 +76,17 @@ def engine(settings: np.ndarray, duration: float, dt: float, workers: int | None
     rows[:, offset + SlidingModeParams.index("target_speed")] = settings[:, 0]
     rows[:, offset + SlidingModeParams.index("surface_gain")] = settings[:, 1]
     x0 = np.repeat(loop_initial_state(loop)[None, :], len(settings), axis=0)
+    return loop, rows, x0
+
+
+def engine(settings: np.ndarray, duration: float, dt: float, workers: int | None) -> tuple[np.ndarray, float, float]:
+    """Peak-to-peak bit speed [rad/s] over the last 20 s of each member, the first call's time and the
+    run's time [s]."""
+    loop, rows, x0 = members(settings)
     start = time.perf_counter()
     simulate_ensemble(loop, x0[:2], (0.0, 10 * dt), dt, params=rows[:2])
     compile_s = time.perf_counter() - start
-    save = int(round(0.01 / dt))
+    save = int(round(SAVE_S / dt))
     # a few chunks per thread, so that a small grid still keeps every thread busy (the results do
     # not depend on the chunks)
     chunk = max(1, min(64, math.ceil(len(settings) / (4 * (workers or numba.get_num_threads())))))
@@ -85,7 +94,7 @@ def engine(settings: np.ndarray, duration: float, dt: float, workers: int | None
     ens = simulate_ensemble(loop, x0, (0.0, duration), dt, params=rows, save_every=save, workers=workers,
                             chunk_size=chunk)
     run_s = time.perf_counter() - start
-    last = ens.t >= duration - 20.0
+    last = ens.t >= duration - TAIL_S
     wb = ens["bit_speed"][last]
     return wb.max(axis=0) - wb.min(axis=0), compile_s, run_s
 

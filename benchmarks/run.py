@@ -12,12 +12,20 @@ References
   scipy   what a user would write: ``solve_ivp`` (RK45) one member at a time, at tolerances that
           give the fixed-step engine's accuracy or better; always a subset, extrapolated linearly to
           the workload (said in the table).
-  C       ``c_reference/pendulum_ensembles.c``, compiled here with ``gcc -O3 -march=native -fopenmp``:
-          RK4 over structure-of-arrays members, members innermost, phasor recurrences for the
-          multi-sine forcing; it integrates the same members (W1 reads rigdyn's waves, phases and
-          initial states from a file) and the agreement of the outputs is printed. Skipped, with a
-          message, where no gcc exists. There is no C reference for W3-W5 (event-driven, delayed and
-          controlled runs are what rigdyn is for, not what a hand loop does).
+  C       compiled here with ``gcc -O3 -march=native -fopenmp``; each integrates the same members
+          as rigdyn and the agreement of the outputs is printed. Skipped, with a message, where no
+          gcc exists.
+          W1, W2: ``c_reference/pendulum_ensembles.c``, RK4 over structure-of-arrays members,
+          members innermost, phasor recurrences for the multi-sine forcing (W1 reads rigdyn's waves,
+          phases and initial states from a file).
+          W5: ``c_reference/drill_delayed_smc.c``, rigdyn's fixed-step engine written out by hand for
+          this one loop, operation for operation: RK4, the actuator delay from a ring of grid states
+          and derivatives (cubic Hermite), stick/slip and the controller's switch-on as guards
+          located within a step (Illinois on the step's Hermite interpolant, an RK4 sub-step to the
+          crossing, re-armed a nudge later), one member at a time per thread (OpenMP). It reads
+          rigdyn's parameter rows from a file and is built with ``-ffp-contract=off`` (numba fuses no
+          multiply-adds either), so the two round alike: the limit-cycle amplitudes agree to the bit.
+          There is no C reference for W3 and W4 (whole studies through ``rigdyn reproduce``).
 
 Workloads (full size; ``--quick`` shrinks every one to seconds, for CI: nothing is asserted)
   W1  wave-excited pendulum, 1000 members, Table 6.1 case c wave (r = 10), 100 000 RK4 steps on
@@ -43,6 +51,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -294,6 +303,42 @@ def w5_scipy(members: int, duration: float, size: str) -> dict:
             "extrapolated_from": len(picks), "output": out, "members": picks.tolist()}
 
 
+def w5_c_input(members: int, duration: float, path: Path) -> dict:
+    """Write W5's members in the C reference's input layout (see its header comment): run_w5's
+    members, parameter rows as the engine reads them, and the engine's grid, saving and ring."""
+    from drill_ensemble import SAVE_S, TAIL_S, W5_DT, members as w5_members, w5_grid
+
+    from rigdyn.integrate.assemble import history_span, lag_values, shared_lag_index
+
+    loop, rows, x0 = w5_members(w5_grid(members))
+    run_p = loop.run_params(rows)
+    lag = shared_lag_index(loop)
+    if lag < 0:
+        raise ValueError("W5's delays do not share one lag: the C reference reads one")
+    pc0 = len(loop.params.plant.to_array())
+    pa0 = pc0 + len(loop.params.controller.to_array())
+    save_every = int(round(SAVE_S / W5_DT))
+    ring = int(math.ceil(history_span(loop, lag_values(loop, run_p)) / W5_DT)) + 3  # as the engine's member()
+    header = [len(rows), run_p.shape[1], int(round(duration / W5_DT)), 0.0, W5_DT, save_every, W5_DT * save_every,
+              duration - TAIL_S, ring, pc0, pa0, lag]
+    np.concatenate([header, run_p.ravel(), x0.ravel()]).astype(np.float64).tofile(path)
+    return {"path": str(path)}
+
+
+def w5_c(binary: Path, size: str, workers: int, work: Path) -> dict:
+    made = measure("W5:c_input", size, None, ["--path", str(work / "w5_in.bin")])
+    if "error" in made:
+        return made
+    result = run_c(binary, [str(work / "w5_in.bin"), str(work / "w5_out.bin")], workers)
+    out = np.fromfile(work / "w5_out.bin").reshape(-1, 14)  # peak-to-peak, final state (10), mode, events, status
+    result["output"] = out[:, 0].tolist()
+    result["steps"] = out.shape[0] * int(round(SIZES[size]["W5"]["duration"] / 1e-3))
+    bad = int(np.sum(out[:, 13] != 0))
+    if bad:
+        result["note"] = f"{bad} members ended early (status != SUCCESS)"
+    return result
+
+
 # --- running and reporting ------------------------------------------------------------------------------------
 
 def run_c(binary: Path, args: list[str], workers: int) -> dict:
@@ -306,23 +351,36 @@ def run_c(binary: Path, args: list[str], workers: int) -> dict:
     wall = time.perf_counter() - start
     stdout, stderr = proc.stdout.read(), proc.stderr.read()
     if status != 0:
-        raise RuntimeError(f"C reference {' '.join(args[:1])} failed: {stderr.strip()}")
+        raise RuntimeError(f"C reference {binary.name} {' '.join(args[:1])} failed: {stderr.strip()}")
     seconds = float(stdout.split()[1])
     return {"wall_s": seconds, "process_s": wall, "peak_mb": usage.ru_maxrss / 1024}
 
 
-def build_c(work: Path) -> tuple[Path | None, str]:
-    """The compiled C reference, or None and why not."""
+C_SOURCES = {  # binary: source, extra flags
+    "pendulum_ensembles": ("pendulum_ensembles.c", []),
+    # the drill reference reproduces the engine's rounding, so no fused multiply-adds (numba makes none)
+    "drill_delayed_smc": ("drill_delayed_smc.c", ["-ffp-contract=off"]),
+}
+
+
+def build_c(work: Path) -> tuple[dict[str, Path], str]:
+    """The compiled C references by name (none where gcc is missing or fails), and what happened."""
     gcc = shutil.which("gcc")
     if gcc is None:
-        return None, "C reference skipped: no gcc on this machine"
-    binary = work / "pendulum_ensembles"
-    cmd = [gcc, "-O3", "-march=native", "-fopenmp", str(HERE / "c_reference" / "pendulum_ensembles.c"), "-o",
-           str(binary), "-lm"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        return None, f"C reference skipped: gcc failed ({proc.stderr.strip().splitlines()[-1:]})"
-    return binary, "C reference: " + " ".join(cmd[:4])
+        return {}, "C reference skipped: no gcc on this machine"
+    binaries, said = {}, []
+    for name, (source, extra) in C_SOURCES.items():
+        binary = work / name
+        cmd = [gcc, "-O3", "-march=native", *extra, "-fopenmp", str(HERE / "c_reference" / source), "-o",
+               str(binary), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            said.append(f"{source} skipped: gcc failed ({proc.stderr.strip().splitlines()[-1:]})")
+        else:
+            binaries[name] = binary
+    if binaries:
+        said.insert(0, "C reference: gcc -O3 -march=native -fopenmp (the drill-string's with -ffp-contract=off)")
+    return binaries, "; ".join(said)
 
 
 def map_run(id_: str, size: str, workers: int | None) -> dict:
@@ -359,7 +417,8 @@ def child(task: str, size: str, workers: int | None, path: str | None = None) ->
         return map_run(workload, size, workers)
     s = SIZES[size]
     if engine == "c_input":
-        return w1_c_input(**s["W1"], path=Path(path))
+        return (w1_c_input(**s["W1"], path=Path(path)) if workload == "W1"
+                else w5_c_input(**s["W5"], path=Path(path)))
     if workload == "W1":
         return w1_rigdyn(**s["W1"], workers=workers) if engine == "rigdyn" else w1_scipy(**s["W1"], size=size)
     if workload == "W2":
@@ -409,8 +468,10 @@ def agreement(workload: str, rigdyn: dict, other: dict) -> str:
     if workload == "W2":
         return f"labels agree on {np.mean(ours == theirs):.1%} of {theirs.size}"
     diff = np.abs(ours - theirs)
-    return (f"|dR| median {np.median(diff):.1e}, {np.mean(diff < 1e-6):.0%} of {theirs.size} within 1e-6"
-            if workload == "W1" else f"|d p-p| max {diff.max():.1e} rad/s over {theirs.size}")
+    if workload == "W1":
+        return f"|dR| median {np.median(diff):.1e}, {np.mean(diff < 1e-6):.0%} of {theirs.size} within 1e-6"
+    return (f"|d p-p| max {np.nanmax(diff):.1e} rad/s over {theirs.size}, "
+            f"{int(np.sum(ours == theirs))} of {theirs.size} identical")
 
 
 def fmt(value, spec):
@@ -550,7 +611,7 @@ def main() -> int:
         parser.error(f"--only: got {','.join(unknown)}; allowed: {','.join(WORKLOADS)}")
     workers = args.workers or os.cpu_count()
     work = Path(tempfile.mkdtemp(prefix="rigdyn-bench-"))
-    binary, c_message = build_c(work)
+    binaries, c_message = build_c(work)
     print(f"rigdyn benchmarks ({size} sizes), {workers} threads, {os.cpu_count()} cores; {c_message}\n")
     rows = []
     for workload in selected:
@@ -562,10 +623,15 @@ def main() -> int:
             continue
         refs = [measure(f"{workload}:scipy", size, workers)]
         refs[0]["engine"] = "scipy"
-        if workload in ("W1", "W2") and binary is not None:
+        pendulum, drill = binaries.get("pendulum_ensembles"), binaries.get("drill_delayed_smc")
+        c = None
+        if workload in ("W1", "W2") and pendulum is not None:
             s = SIZES[size][workload]
-            c = (w1_c(binary, s["members"], s["steps"], workers, work) if workload == "W1"
-                 else w2_c(binary, s["grid"], s["periods"], workers, work))
+            c = (w1_c(pendulum, s["members"], s["steps"], workers, work) if workload == "W1"
+                 else w2_c(pendulum, s["grid"], s["periods"], workers, work))
+        elif workload == "W5" and drill is not None:
+            c = w5_c(drill, size, workers, work)
+        if c is not None:
             c["engine"] = "C"
             refs.append(c)
         for ref in refs:
@@ -580,7 +646,7 @@ def main() -> int:
     print("\nvs rigdyn: the reference's wall time over rigdyn's (above 1: rigdyn is faster). Compile: the "
           "first call on a tiny input (numba cache load when warm).")
     if args.scaling:
-        scaling(size, binary, work)
+        scaling(size, binaries.get("pendulum_ensembles"), work)
     if args.maps:
         maps(size, workers)
     if args.compile:
