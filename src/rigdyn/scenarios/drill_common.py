@@ -26,8 +26,8 @@ from rigdyn.drillstring.control import (SOFT_TORQUE, SlidingModeParams, TopDrive
                                         window_fields)
 from rigdyn.drillstring.models import (STICK, OneDofParams, TwoDofParams, one_dof, string_torque_1dof,
                                        string_torque_2dof)
-from rigdyn.drillstring.presets import (ACTUATOR_DELAY, ACTUATOR_FLOOR, INFERRED_J_12_DISKS, OPEN_LOOP_TORQUE,
-                                        TABLE_3_3, WOB_12_DISKS, load_table, table_3_3_law)
+from rigdyn.drillstring.presets import (ACTUATOR_DELAY, ACTUATOR_FLOOR, INFERRED_J_12_DISKS, INFERRED_J_16_DISKS,
+                                        OPEN_LOOP_TORQUE, TABLE_3_3, WOB_12_DISKS, load_table, table_3_3_law)
 from rigdyn.errors import ConfigError
 from rigdyn.drillstring.torque import TorqueLaw, slip_torque
 from rigdyn.integrate.solve import solve
@@ -272,6 +272,36 @@ def table_row(value: float | None) -> float | None:
     if value is not None:
         table_3_3_law(value)  # a row that is not in Table 3.3 fails here, listing the rows, not at run time
     return value
+
+
+class OneDofPlant(FrictionChoice):
+    """The 1-DOF plant of Fig. 4.3 but its top speed (SI): the bit-rock law, J, c and k.
+
+    The law is the Table 3.3 row ``wob_row_kn`` [kN] (its friction and its weight on bit) read in
+    ``speed_unit`` (default), or an explicit ``[law]`` table with the weight on bit ``wob_n`` [N] (then
+    ``wob_row_kn`` and ``speed_unit`` are not given). ``wob_n`` with a row puts the row's friction at that weight.
+    """
+
+    ROW_FIELD: ClassVar[str] = "wob_row_kn"
+    wob_row_kn: Positive | None = 2.19  # Table 3.3 row whose friction and weight on bit the law takes
+    wob_n: Positive | None = None  # weight on bit W_b [N]; None: the row's (required with an explicit law)
+    bha_inertia_kgm2: Positive = INFERRED_J_16_DISKS  # BHA inertia J (16 disks), inferred from Fig. 4.3
+    string_damping_nms_per_rad: float = pydantic.Field(0.005, ge=0.0)  # string damping c, section 4.1.2
+    string_stiffness_nm_per_rad: Positive = 19.0  # string torsional stiffness k, section 4.1.2
+
+    _a_table_row = pydantic.field_validator("wob_row_kn")(table_row)
+
+    @pydantic.model_validator(mode="after")
+    def _wob_with_law(self):
+        self.require(self.law is None or self.wob_n is not None, {
+            "wob_n": "a weight on bit > 0 [N] (required with an explicit law)"})
+        return self
+
+    def plant_params(self, **top: float) -> OneDofParams:
+        """The OneDofParams of this plant with the top-speed fields ``top`` (top_speed, top_amplitude, ...)."""
+        return OneDofParams(**self.torque_law(self.wob_n).fields(), bha_inertia=self.bha_inertia_kgm2,
+                            string_damping=self.string_damping_nms_per_rad,
+                            string_stiffness=self.string_stiffness_nm_per_rad, **top)
 
 
 class PlantConfig(FrictionChoice):

@@ -18,7 +18,6 @@ the BHA inertia J was fitted: its match is calibration, not evidence.
 from __future__ import annotations
 
 import math
-from typing import ClassVar
 
 import matplotlib.figure
 import numpy as np
@@ -30,10 +29,9 @@ from rigdyn.config import Config, FieldError
 from rigdyn.core.system import Params
 from rigdyn.drillstring.models import OneDofParams, one_dof
 from rigdyn.drillstring.orbits import BIT_SPEED, StickSlipBranch, stick_slip_branch, stick_slip_measures
-from rigdyn.drillstring.presets import INFERRED_J_16_DISKS
 from rigdyn.integrate.solve import solve
 from rigdyn.scenarios.base import Quantity, provenance, setup_of
-from rigdyn.scenarios.drill_common import FrictionChoice, table_row
+from rigdyn.scenarios.drill_common import OneDofPlant
 from rigdyn.scenarios.registry import register
 
 __all__ = ["DrillContinuationConfig", "DrillStickSlipContinuation", "settled_simulation"]
@@ -78,32 +76,20 @@ class SimulationSettings(Config):
         return self
 
 
-class DrillContinuationConfig(FrictionChoice):
-    """The Fig. 4.3 plant (1-DOF, SI) with a constant top speed, its stick-slip orbit continued over a range
-    of top speeds, and the simulations it is compared with.
-
-    The bit-rock law is the Table 3.3 row ``wob_row_kn`` [kN] read in ``speed_unit`` (default), or an explicit
-    ``[law]`` table with the weight on bit ``wob_n`` [N], as in ``fig4.3``. The top-speed perturbation of
-    Fig. 4.3 is off (``top_amplitude = 0``): the orbit is then autonomous.
+class DrillContinuationConfig(OneDofPlant):
+    """The Fig. 4.3 plant (1-DOF, SI; :class:`~rigdyn.scenarios.drill_common.OneDofPlant`, as in ``fig4.3``)
+    with a constant top speed, its stick-slip orbit continued over a range of top speeds, and the
+    simulations it is compared with. The top-speed perturbation of Fig. 4.3 is off (``top_amplitude = 0``):
+    the orbit is then autonomous.
     """
 
-    ROW_FIELD: ClassVar[str] = "wob_row_kn"
-    wob_row_kn: Positive | None = 2.19  # Table 3.3 row whose friction and weight on bit the law takes
-    wob_n: Positive | None = None  # weight on bit W_b [N]; None: the row's (required with an explicit law)
-    bha_inertia_kgm2: Positive = INFERRED_J_16_DISKS  # BHA inertia J (16 disks), inferred from Fig. 4.3
-    string_damping_nms_per_rad: float = pydantic.Field(0.005, ge=0.0)  # string damping c, section 4.1.2
-    string_stiffness_nm_per_rad: Positive = 19.0  # string torsional stiffness k, section 4.1.2
     start_top_speed_rad_s: Positive = 3.419  # top speed w_t of the first orbit (section 4.1.2), inside the range
     top_speed_range_rad_s: tuple[Positive, Positive] = (0.5, 25.0)  # lowest and highest top speed of the branch
     continuation: ContinuationSettings = ContinuationSettings()  # step control and tolerances of the branch
     simulations: SimulationSettings = SimulationSettings()  # the simulations the branch is compared with
 
-    _a_table_row = pydantic.field_validator("wob_row_kn")(table_row)
-
     @pydantic.model_validator(mode="after")
     def _consistent(self):
-        self.require(self.law is None or self.wob_n is not None, {
-            "wob_n": "a weight on bit > 0 [N] (required with an explicit law)"})
         lo, hi = self.top_speed_range_rad_s
         self.require(lo < hi, {"top_speed_range_rad_s": "(lower, upper) with 0 < lower < upper [rad/s]"})
         self.require(lo <= self.start_top_speed_rad_s <= hi, {
@@ -121,11 +107,8 @@ class DrillContinuationConfig(FrictionChoice):
 
     def params(self, top_speed: float | None = None) -> OneDofParams:
         """The plant at ``top_speed`` [rad/s] (default: the start speed), with a constant top speed."""
-        return OneDofParams(**self.torque_law(self.wob_n).fields(), bha_inertia=self.bha_inertia_kgm2,
-                            string_damping=self.string_damping_nms_per_rad,
-                            string_stiffness=self.string_stiffness_nm_per_rad,
-                            top_speed=float(self.start_top_speed_rad_s if top_speed is None else top_speed),
-                            top_amplitude=0.0)
+        return self.plant_params(top_speed=float(self.start_top_speed_rad_s if top_speed is None else top_speed),
+                                 top_amplitude=0.0)
 
     def model_parameters(self) -> dict[str, Params]:
         """The parameter set of the run: the plant at the start speed (the continuation and the simulations

@@ -11,7 +11,6 @@ checked against their axes only.
 from __future__ import annotations
 
 import math
-from typing import ClassVar
 
 import numpy as np
 import pydantic
@@ -24,11 +23,11 @@ from rigdyn.drillstring import measures
 from rigdyn.drillstring.control import SlidingModeParams
 from rigdyn.drillstring.models import OneDofParams, fixed_points_2dof
 from rigdyn.drillstring.torque import slip_torque
-from rigdyn.drillstring.presets import INFERRED_J_16_DISKS, OPEN_LOOP_TORQUE
+from rigdyn.drillstring.presets import OPEN_LOOP_TORQUE
 from rigdyn.identify.calibration import calibrate
 from rigdyn.scenarios.base import Quantity, Setup, provenance, setup_of
-from rigdyn.scenarios.drill_common import (SAVE_STEP_S, FrictionChoice, PlantConfig, table_row, simulate_loop,
-                                           simulate_one_dof, window_quantities)
+from rigdyn.scenarios.drill_common import (SAVE_STEP_S, OneDofPlant, PlantConfig, simulate_loop, simulate_one_dof,
+                                           window_quantities)
 from rigdyn.scenarios.registry import register
 
 FREQUENCY_TOLERANCE_HZ = 0.005
@@ -65,20 +64,10 @@ class OpenLoopRunConfig(Config):
         return self
 
 
-class OneDofConfig(FrictionChoice, OpenLoopRunConfig):
-    """Fig. 4.3 setup (SI).
+class OneDofConfig(OneDofPlant, OpenLoopRunConfig):
+    """Fig. 4.3 setup (SI): the plant (:class:`~rigdyn.scenarios.drill_common.OneDofPlant`), the prescribed
+    top speed and its perturbation, and the J sweep."""
 
-    The bit-rock law is the Table 3.3 row ``wob_row_kn`` [kN] (its friction and its weight on bit) read in
-    ``speed_unit`` (default), or an explicit ``[law]`` table with the weight on bit ``wob_n`` [N] (then
-    ``wob_row_kn`` and ``speed_unit`` are not given). ``wob_n`` with a row puts the row's friction at that weight.
-    """
-
-    ROW_FIELD: ClassVar[str] = "wob_row_kn"
-    wob_row_kn: Positive | None = 2.19  # Table 3.3 row whose friction and weight on bit the law takes
-    wob_n: Positive | None = None  # weight on bit W_b [N]; None: the row's (required with an explicit law)
-    bha_inertia_kgm2: Positive = INFERRED_J_16_DISKS  # BHA inertia J (16 disks), inferred from Fig. 4.3
-    string_damping_nms_per_rad: float = pydantic.Field(0.005, ge=0.0)  # string damping c, section 4.1.2
-    string_stiffness_nm_per_rad: Positive = 19.0  # string torsional stiffness k, section 4.1.2
     top_speed_rad_s: Positive = 3.419  # mean prescribed top speed w_t, section 4.1.2
     top_amplitude_rad_s: float = pydantic.Field(0.064, ge=0.0)  # amplitude A_p of the top-speed perturbation
     top_frequency_rad_s: Positive = 3.415  # angular frequency w_p of the top-speed perturbation
@@ -86,20 +75,9 @@ class OneDofConfig(FrictionChoice, OpenLoopRunConfig):
     calibration_inertias_kgm2: tuple[Positive, ...] = pydantic.Field((1.5, 1.56, 1.59, 1.62, 1.65, 1.68, 1.74),
                                                                       min_length=2)  # BHA inertias J of the sweep
 
-    _a_table_row = pydantic.field_validator("wob_row_kn")(table_row)
-
-    @pydantic.model_validator(mode="after")
-    def _wob_with_law(self):
-        self.require(self.law is None or self.wob_n is not None, {
-            "wob_n": "a weight on bit > 0 [N] (required with an explicit law)"})
-        return self
-
     def params(self) -> OneDofParams:
-        return OneDofParams(**self.torque_law(self.wob_n).fields(),
-                            bha_inertia=self.bha_inertia_kgm2, string_damping=self.string_damping_nms_per_rad,
-                            string_stiffness=self.string_stiffness_nm_per_rad, top_speed=self.top_speed_rad_s,
-                            top_amplitude=self.top_amplitude_rad_s, top_frequency=self.top_frequency_rad_s,
-                            top_phase=self.top_phase_rad)
+        return self.plant_params(top_speed=self.top_speed_rad_s, top_amplitude=self.top_amplitude_rad_s,
+                                 top_frequency=self.top_frequency_rad_s, top_phase=self.top_phase_rad)
 
     def model_parameters(self) -> dict[str, Params]:
         """The parameter sets the run uses (the J sweep varies bha_inertia about them)."""
