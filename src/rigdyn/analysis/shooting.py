@@ -13,7 +13,7 @@ for the guard ``g(t, x) = 0`` that fired, its reset ``R``, and the vector fields
 next to the state, with the Jacobian of the mode's vector field by central differences; the
 gradients of guards and resets are central differences too, since a ``System`` gives them as
 compiled functions only. Each state's difference step is scaled by its largest magnitude along the
-orbit, not by 1 + |x|: in SI a rotor's displacement is ~1e-4 m, and a step of 1e-6 m across a
+orbit, not by ``1 + |x|``: in SI a rotor's displacement is ~1e-4 m, and a step of 1e-6 m across a
 contact whose penetration is ~1e-5 m puts an error of 2e-4 into the monodromy. The eigenvalues of
 the monodromy are the Floquet multipliers.
 
