@@ -25,7 +25,19 @@ References
           crossing, re-armed a nudge later), one member at a time per thread (OpenMP). It reads
           rigdyn's parameter rows from a file and is built with ``-ffp-contract=off`` (numba fuses no
           multiply-adds either), so the two round alike: the limit-cycle amplitudes agree to the bit.
-          There is no C reference for W3 and W4 (whole studies through ``rigdyn reproduce``).
+          W3: ``c_reference/wave_wait_act.c``, rigdyn's wait-and-act lane loop written out by hand: the
+          schedule of major peaks and valleys of the smoothed wave (phasors, Schmitt trigger), then
+          LANES members per block, members innermost, each lane its own step index and state machine
+          (save at a peak, predict uncontrolled, at the valley keep the run or restore the peak and
+          run the interval again with the push), phasor forcing and the polynomial sine, a lane that
+          ends taking the next run. It reads every case's wave, kept components, controller settings,
+          phases and initial states from a file and is built with ``-ffp-contract=off`` (and
+          ``-fno-trapping-math``, which lets floor vectorise and changes no value), with the
+          multiply-adds that numba's LLVM forms (fastmath "contract") written out as ``fma()``: the
+          rotation numbers of all runs agree to the bit. rigdyn's time is the whole ``rigdyn
+          reproduce`` (statistics, bootstrap, examples, figure, files); the C's the integration alone
+          (the note gives the ratio to rigdyn's jobs too).
+          There is no C reference for W4 (a whole study through ``rigdyn reproduce``).
 
 Workloads (full size; ``--quick`` shrinks every one to seconds, for CI: nothing is asserted)
   W1  wave-excited pendulum, 1000 members, Table 6.1 case c wave (r = 10), 100 000 RK4 steps on
@@ -237,8 +249,11 @@ def w3_rigdyn(size: str, workers: int | None) -> dict:
     with xr.open_dataset(out / "fig6.23.nc") as ds:
         steps = int(ds["steps"].sum())
         mean_r = ds["mean_R"].sel(statistic="estimate").values.tolist()
+        rotation = ds["rotation_number"].transpose("case", "member", "variant").values  # the C reference's order
+        jobs = float(ds["seconds"].sum())
     shutil.rmtree(out, ignore_errors=True)
-    return {"wall_s": wall, "compile_s": compile_s, "steps": steps, "output": mean_r}
+    return {"wall_s": wall, "compile_s": compile_s, "steps": steps, "mean_R": mean_r, "jobs_s": jobs,
+            "output": rotation.ravel().tolist(), "note": f"its integration jobs {jobs:.2f} s"}
 
 
 def w3_scipy(size: str) -> dict:
@@ -258,6 +273,56 @@ def w3_scipy(size: str) -> dict:
         total += per * length * study.realisations * 2  # uncontrolled and controlled, predictions not counted
     return {"wall_s": total, "steps": None, "extrapolated_from": SCIPY_MEMBERS[size] * len(CASES),
             "note": "uncontrolled solve per trajectory x 2 (predictions not counted: a lower bound)"}
+
+
+def w3_config(size: str):
+    """The study ``rigdyn reproduce fig6.23`` runs (``--quick``: the scenario's quick config)."""
+    from rigdyn.scenarios import registry
+
+    scenario = registry.get("fig6.23")
+    return scenario.quick_config() if size == "quick" else scenario.Config()
+
+
+def w3_c_input(size: str, path: Path) -> dict:
+    """Write W3's members in the C reference's input layout (see its header comment): per case the
+    wave, the schedule's kept components and threshold, the controller's kernel array and the
+    members' phases and initial states, all as run_wave_pendulums derives them."""
+    from rigdyn.pendulum.predictive import smoothing_mask
+    from rigdyn.pendulum.waves import PEAK_FREQUENCY, initial_states, member_phases, nondimensional_step
+
+    study = w3_config(size)
+    parts = [np.array([len(study.case_names()), study.gamma, PEAK_FREQUENCY])]
+    for case in study.case_names():
+        config = study.case_config(case)
+        wave, control = config.wave(), config.controller()
+        index = np.arange(study.realisations)
+        phases = member_phases(study.seed, index, wave.components.components)
+        x0 = initial_states(study.seed, index, config.initial)
+        wn = wave.natural_frequency
+        h, n_steps = nondimensional_step(config.step_s, config.duration_s, wn)
+        nu, b = wave.components.frequency, wave.components.amplitude
+        keep = smoothing_mask(wave, control, PEAK_FREQUENCY)
+        threshold = control.hysteresis * math.sqrt(float(np.sum(b[keep] ** 2)) / 2)
+        parts += [np.array([len(index), nu.size, n_steps, h, int(keep.sum()), threshold]),
+                  control.kernel_array(wn), b * nu**2, np.cos(0.5 * h * nu), np.sin(0.5 * h * nu),
+                  np.flatnonzero(keep), b[keep], nu[keep], np.column_stack([x0, phases]).ravel()]
+    np.concatenate(parts).astype(np.float64).tofile(path)
+    return {"path": str(path)}
+
+
+def w3_c(binary: Path, size: str, workers: int, work: Path) -> dict:
+    made = measure("W3:c_input", size, None, ["--path", str(work / "w3_in.bin")])
+    if "error" in made:
+        return made
+    result = run_c(binary, [str(work / "w3_in.bin"), str(work / "w3_out.bin")], workers)
+    # per case and member: R uncontrolled, R controlled, effort, pushes, decisions, steps (2), status (2)
+    out = np.fromfile(work / "w3_out.bin").reshape(-1, 9)
+    result["output"] = out[:, :2].ravel().tolist()
+    result["steps"] = int(out[:, 5:7].sum())
+    bad = int(np.sum(out[:, 7:9] != 0))
+    if bad:
+        result["note"] = f"{bad} runs ended non-finite"
+    return result
 
 
 def w4_rigdyn(size: str, workers: int | None) -> dict:
@@ -360,6 +425,8 @@ C_SOURCES = {  # binary: source, extra flags
     "pendulum_ensembles": ("pendulum_ensembles.c", []),
     # the drill reference reproduces the engine's rounding, so no fused multiply-adds (numba makes none)
     "drill_delayed_smc": ("drill_delayed_smc.c", ["-ffp-contract=off"]),
+    # the wave reference writes rigdyn's fused multiply-adds out as fma() and lets gcc fuse no others
+    "wave_wait_act": ("wave_wait_act.c", ["-ffp-contract=off", "-fno-trapping-math"]),  # the latter: floor vectorises
 }
 
 
@@ -379,7 +446,7 @@ def build_c(work: Path) -> tuple[dict[str, Path], str]:
         else:
             binaries[name] = binary
     if binaries:
-        said.insert(0, "C reference: gcc -O3 -march=native -fopenmp (the drill-string's with -ffp-contract=off)")
+        said.insert(0, "C reference: gcc -O3 -march=native -fopenmp (W3's and W5's with -ffp-contract=off)")
     return binaries, "; ".join(said)
 
 
@@ -417,6 +484,8 @@ def child(task: str, size: str, workers: int | None, path: str | None = None) ->
         return map_run(workload, size, workers)
     s = SIZES[size]
     if engine == "c_input":
+        if workload == "W3":
+            return w3_c_input(size, Path(path))
         return (w1_c_input(**s["W1"], path=Path(path)) if workload == "W1"
                 else w5_c_input(**s["W5"], path=Path(path)))
     if workload == "W1":
@@ -458,7 +527,7 @@ def measure(task: str, size: str, workers: int | None, extra: list[str] = ()) ->
 
 def agreement(workload: str, rigdyn: dict, other: dict) -> str:
     """How well a reference's outputs match rigdyn's on the members both ran."""
-    if "output" not in rigdyn or "output" not in other or workload not in ("W1", "W2", "W5"):
+    if "output" not in rigdyn or "output" not in other or workload not in ("W1", "W2", "W3", "W5"):
         return ""
     ours = np.asarray(rigdyn["output"], dtype=float)
     if "members" in other:  # the reference ran a subset: compare those members
@@ -470,6 +539,9 @@ def agreement(workload: str, rigdyn: dict, other: dict) -> str:
     diff = np.abs(ours - theirs)
     if workload == "W1":
         return f"|dR| median {np.median(diff):.1e}, {np.mean(diff < 1e-6):.0%} of {theirs.size} within 1e-6"
+    if workload == "W3":
+        return (f"R per run (both variants) {int(np.sum(ours == theirs))} of {theirs.size} identical, "
+                f"|dR| max {np.nanmax(diff):.1e}")
     return (f"|d p-p| max {np.nanmax(diff):.1e} rad/s over {theirs.size}, "
             f"{int(np.sum(ours == theirs))} of {theirs.size} identical")
 
@@ -629,6 +701,8 @@ def main() -> int:
             s = SIZES[size][workload]
             c = (w1_c(pendulum, s["members"], s["steps"], workers, work) if workload == "W1"
                  else w2_c(pendulum, s["grid"], s["periods"], workers, work))
+        elif workload == "W3" and binaries.get("wave_wait_act") is not None:
+            c = w3_c(binaries["wave_wait_act"], size, workers, work)
         elif workload == "W5" and drill is not None:
             c = w5_c(drill, size, workers, work)
         if c is not None:
@@ -641,6 +715,8 @@ def main() -> int:
             else:
                 ref["ratio"] = ref["wall_s"] / ours["wall_s"]
                 ref["note"] = "; ".join(x for x in (ref.get("note", ""), agreement(workload, ours, ref)) if x)
+                if workload == "W3" and ref["engine"] == "C" and ours.get("jobs_s"):
+                    ref["note"] += f"; {ref['wall_s'] / ours['jobs_s']:.2f} x rigdyn's integration jobs"
             rows.append(ref)
     print_table(rows)
     print("\nvs rigdyn: the reference's wall time over rigdyn's (above 1: rigdyn is faster). Compile: the "
