@@ -375,8 +375,6 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
     k, value_of = _section(section, idx, x0)
     prob = _Problem(system, parameter, set_parameter, period_of, float(t0), shift, x0, idx, mode0, z0, rtol, atol,
                     k, value_of)
-    settings = _Settings(step, 10 * step if max_step is None else max_step, min_step, max_points, tol, max_iter,
-                         locate_tol, (lo, hi), np.ones(prob.unknowns_of(x0, period_of(system)).size + 1))
     start = prob.unknowns_of(x0, period_of(system))
     n = start.size
     x = _fixed(prob, start, value, tol, max_iter)[0]
@@ -384,9 +382,10 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
         return Continuation(parameter, unit, np.array([value]), [prob.orbit(start, value, False)], np.zeros(1),
                             stop_reason="no periodic orbit converged at the start value",
                             state_names=system.state_names, state_units=tuple(s.unit for s in system.states),
-                            system=system, problem=prob, settings=settings)
+                            system=system, problem=prob)
     y = np.concatenate([x, [value]])
-    settings = replace(settings, scale=_scale(prob, y))
+    settings = _Settings(step, 10 * step if max_step is None else max_step, min_step, max_points, tol, max_iter,
+                         locate_tol, (lo, hi), _scale(prob, y))
     tau = _tangent(prob.jacobian(x, value)[1], None, settings.scale)
     if np.sign(tau[n]) != direction and tau[n] != 0:
         tau = -tau
@@ -423,11 +422,10 @@ def switch_branch(branch: Continuation, point: PeriodDoubling, *, max_points: in
     T = orbit.period
     doubled = replace(base, period=lambda s, f=base.period: 2.0 * f(s), shift=2.0 * base.shift, t0=orbit.t0,
                       base=orbit.x0.copy(), mode0=orbit.mode0)
-    settings = branch.settings
-    settings = replace(settings, max_points=max_points or settings.max_points, bounds=bounds or settings.bounds,
-                       step=step or settings.step)
     y = np.concatenate([doubled.unknowns_of(orbit.x0, 2.0 * T), [point.parameter]])
-    settings = replace(settings, scale=_scale(doubled, y))
+    old = branch.settings
+    settings = replace(old, max_points=max_points or old.max_points, bounds=bounds or old.bounds,
+                       step=step or old.step, scale=_scale(doubled, y))
     tau = np.concatenate([doubled.unknowns_of(point.eigenvector, 0.0), [0.0]]) / settings.scale
     return _follow(doubled, y, tau / np.linalg.norm(tau), settings, branch.unit)
 

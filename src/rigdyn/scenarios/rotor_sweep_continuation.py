@@ -34,6 +34,7 @@ from rigdyn.scenarios.rotor_fig5_14 import (
     UPWARD_SEQUENCE,
     SweepSettings,
     Table53Config,
+    _var,
     direction_windows,
     grid,
     local_step,
@@ -112,10 +113,6 @@ def _strobe(s, orbit) -> np.ndarray:
     first = math.ceil(orbit.t0 / T - 1e-9)
     times = (first + np.arange(round(orbit.period / T) + 1)) * T
     return times[(times >= orbit.t0 - 1e-12) & (times < orbit.t0 + orbit.period - 1e-12)]
-
-
-def _var(dims, values, units: str, long_name: str) -> xr.Variable:
-    return xr.Variable(dims, values, {"units": units, "long_name": long_name})
 
 
 def branch_dataset(labelled: list[tuple[str, Continuation]]) -> xr.Dataset:
@@ -233,6 +230,7 @@ def end_orbits(config: RotorContinuationConfig, ends: dict, labelled) -> xr.Data
         rows.append(row)
     d = ("window_end",)
     return xr.Dataset({
+        "end_label": _var(d, np.array([ends[k][0] for k in ends], dtype=str), "1", "the window the end is of"),
         "end_omega": _var(d, np.array([ends[k][1] for k in ends]), "rad/s", "window end: midway between the "
                           "window's extreme step and its neighbour's"),
         "end_step": _var(d, np.array([ends[k][2] for k in ends]), "rad/s", "sweep step at the window end"),
@@ -243,12 +241,6 @@ def end_orbits(config: RotorContinuationConfig, ends: dict, labelled) -> xr.Data
         "end_events": _var(d, np.array([r[2] for r in rows]), "1", "events per period of that orbit"),
         "end_stable": _var(d, np.array([r[3] for r in rows], dtype=bool), "1", "that orbit is stable"),
     }, coords={"window_end": ("window_end", list(ends), {"units": "1", "long_name": "window end"})})
-
-
-def _end_label(name: str) -> str:
-    """The window label of an end's name (``up_period3_from`` -> ``period-3 impacting``)."""
-    key = name.split("_")[1]
-    return "no impact" if key == "no" else f"period-{key[-1]} impacting"
 
 
 def _unmatched_why(ds: xr.Dataset, name: str, label: str, nearest: str) -> str:
@@ -305,7 +297,7 @@ class RotorContinuation:
         q: dict[str, Quantity] = {}
         kinds, where = ds["special_kind"].values, ds["special_omega"].values
         for name in ds["window_end"].values:
-            label = _end_label(name)
+            label = str(ds["end_label"].sel(window_end=name).values)
             value, step = float(ds["end_omega"].sel(window_end=name)), float(ds["end_step"].sel(window_end=name))
             d = np.abs(where - value)
             j = int(np.argmin(d)) if d.size else -1
