@@ -31,10 +31,11 @@ from rigdyn.drillstring.control import SlidingModeParams, drill_loop, loop_initi
 from rigdyn.drillstring.presets import ACTUATOR_DELAY, ACTUATOR_FLOOR, fig_4_8_params, smc_case
 from rigdyn.drillstring.torque import breakaway_torque, slip_torque
 from rigdyn.integrate.ensemble import simulate_ensemble
+from rigdyn.integrate.reducers import Window
 
 SWITCH_ON = 30.0
 W5_DT = 1e-3  # the spec's step [s]
-SAVE_S = 0.01  # the engine stores the state every SAVE_S [s]
+SAVE_S = 0.01  # the bit speed's range is taken over samples every SAVE_S [s]
 TAIL_S = 20.0  # the limit-cycle amplitude is taken over the last TAIL_S [s]
 
 
@@ -86,17 +87,16 @@ def engine(settings: np.ndarray, duration: float, dt: float, workers: int | None
     start = time.perf_counter()
     simulate_ensemble(loop, x0[:2], (0.0, 10 * dt), dt, params=rows[:2])
     compile_s = time.perf_counter() - start
-    save = int(round(SAVE_S / dt))
+    # the bit speed's range over the tail, sampled every SAVE_S, computed in the engine (no trajectory)
+    tail = Window("bit_speed", start=max(duration - TAIL_S, 0.0), every=int(round(SAVE_S / dt)))
     # a few chunks per thread, so that a small grid still keeps every thread busy (the results do
     # not depend on the chunks)
     chunk = max(1, min(64, math.ceil(len(settings) / (4 * (workers or numba.get_num_threads())))))
     start = time.perf_counter()
-    ens = simulate_ensemble(loop, x0, (0.0, duration), dt, params=rows, save_every=save, workers=workers,
+    ens = simulate_ensemble(loop, x0, (0.0, duration), dt, params=rows, reducers=[tail], workers=workers,
                             chunk_size=chunk)
     run_s = time.perf_counter() - start
-    last = ens.t >= duration - TAIL_S
-    wb = ens["bit_speed"][last]
-    return wb.max(axis=0) - wb.min(axis=0), compile_s, run_s
+    return (ens.summaries["bit_speed_max"] - ens.summaries["bit_speed_min"]).values, compile_s, run_s
 
 
 def scipy_member(w_d: float, lam: float, duration: float) -> float:

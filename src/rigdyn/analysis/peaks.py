@@ -6,7 +6,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import signal
 
 from rigdyn.analysis.poincare import _increasing_times, _states
 from rigdyn.analysis.spectral import sample_interval
@@ -78,6 +77,7 @@ def _extrema(
         # The tiny slack keeps a distance that is a whole number of steps from rounding up by one.
         separation = max(1, int(np.ceil(distance / sample_interval(times) - 1e-9)))
     # A zero prominence threshold keeps every peak but makes scipy return the prominences.
+    from scipy import signal  # here: scipy.signal costs 65 MB and half a second to import
     found, properties = signal.find_peaks(
         sign * values,
         height=None if height is None else sign * height,

@@ -7,7 +7,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import signal
 
 from rigdyn.analysis.poincare import _increasing_times
 from rigdyn.errors import ConfigError
@@ -121,6 +120,7 @@ def amplitude_spectrum(t: ArrayLike, x: ArrayLike, *, window: Window = "hann") -
     peak reads lower (scalloping loss: up to 15 % with Hann, 36 % rectangular).
     """
     step, values = _signal(t, x)
+    from scipy import signal  # here: scipy.signal costs 65 MB and half a second to import
     taper = signal.get_window(_check_window(window), values.size)
     spectrum = np.abs(np.fft.rfft(taper * (values - values.mean()))) / taper.sum()
     one_sided = np.full(spectrum.size, 2.0)
@@ -221,6 +221,8 @@ def power_spectral_density(
     overlapping by half) and ``scipy.signal.periodogram``, both with the mean removed and density
     scaling, so the integral of the density over frequency estimates the signal's variance.
     """
+    from scipy import signal  # here: scipy.signal costs 65 MB and half a second to import
+
     step, values = _signal(t, x)
     taper = _check_window(window)
     if method == "periodogram":

@@ -39,6 +39,7 @@ import numpy as np
 from rigdyn.core.codegen import compile_module
 from rigdyn.core.system import System, constant_history, no_inputs, no_lags, no_sample
 from rigdyn.errors import ConfigError
+from rigdyn.integrate.reducers import no_reducer
 
 
 # Decorators of the generated integrator modules (see the cost model in templates/fixed_step.py):
@@ -113,12 +114,15 @@ def _template(kind: str) -> str:
 _MODULES: dict[tuple, types.ModuleType] = {}
 
 
-def compiled(system: System, kind: str) -> types.ModuleType:
+def compiled(system: System, kind: str, custom_reducer=no_reducer) -> types.ModuleType:
     """The compiled module of integrator ``kind`` ("fixed_step" or "adaptive") for this system's
-    structure (see ``System.structure``), built once per process and cached on disk."""
-    key = (system.structure(), kind)
+    structure (see ``System.structure``) and the fixed-step engine's ``Custom`` reducer kernel, built
+    once per process and cached on disk."""
+    key = (system.structure(), kind, custom_reducer)
     if key not in _MODULES:
         source, kernels, constants = dispatch_source(system)
+        if kind == "fixed_step":
+            kernels["custom_reducer"] = custom_reducer
         _MODULES[key] = compile_module(kind, source + "\n\n" + _template(kind), kernels, constants)
     return _MODULES[key]
 

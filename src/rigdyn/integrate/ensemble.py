@@ -3,6 +3,10 @@
 Each member is a pure function of its initial state, parameters and random key (derived from the
 master seed and the member's index), so the arrays are identical for any chunk size and any number of
 threads.
+
+Reducers (:mod:`rigdyn.integrate.reducers`) summarise each member while it is integrated; with them
+and no ``save_every`` nothing but the summaries and the final states is kept, so the memory of an
+ensemble is a few numbers per member, not its trajectories.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ from rigdyn.core.random import member_keys
 from rigdyn.core.system import System
 from rigdyn.errors import ConfigError, Status
 from rigdyn.integrate.assemble import compiled, history_span, lag_values
+from rigdyn.integrate.reducers import plan
 from rigdyn.integrate.solution import EnsembleResult
 
 
@@ -36,7 +41,8 @@ def simulate_ensemble(
     mode0: str | None = None,
     seed: int = 0,
     member_index=None,
-    save_every: int = 1,
+    save_every: int | None = None,
+    reducers=(),
     workers: int | None = None,
     chunk_size: int = 64,
     max_event_rate: float = 1e6,
@@ -64,8 +70,12 @@ def simulate_ensemble(
     member_index : array of int (members,), optional
         Global indices of these members in a larger ensemble (default 0, 1, ...), so that a chunk of
         an ensemble draws the same numbers as the whole.
-    save_every : int
-        Store the state every this many steps (the final state is always returned).
+    save_every : int, optional
+        Store the state every this many steps (the final state is always returned). Default: every
+        step without reducers, no trajectory with them.
+    reducers : sequence of reducers, optional
+        Summaries computed while integrating (``Window``, ``Last``, ``Spectrum``, ``EventCounts``,
+        ``ModeTimes``, ``Custom`` of :mod:`rigdyn.integrate.reducers`), in ``result.summaries``.
     workers : int, optional
         Threads (default: numba's current setting).
     chunk_size : int
@@ -86,9 +96,11 @@ def simulate_ensemble(
         raise ConfigError("t_span", t_span, "an increasing pair (t0, t1)")
     if not dt > 0:
         raise ConfigError("dt", dt, "a step > 0 [s]")
-    for name, value in (("save_every", save_every), ("chunk_size", chunk_size)):
-        if int(value) != value or value < 1:
-            raise ConfigError(name, value, "an integer >= 1")
+    if save_every is None:
+        save_every = 0 if reducers else 1
+    for name, value, low in (("save_every", save_every, 0), ("chunk_size", chunk_size, 1)):
+        if int(value) != value or value < low:
+            raise ConfigError(name, value, f"an integer >= {low}")
     if workers is not None and (int(workers) != workers or workers < 1):
         raise ConfigError("workers", workers, "an integer >= 1")
     if member_index is not None and np.shape(member_index) != (n,):
@@ -108,24 +120,28 @@ def simulate_ensemble(
         Z = np.repeat(Z, n, axis=0)
     M = np.full(n, system.mode_index(mode0) if mode0 else 0, dtype=np.int64)
     X = np.ascontiguousarray(x0.copy())
-    n_save = n_steps // save_every + 1
+    reducing = plan(system, reducers, t0, dt, n_steps)
+    acc, custom = reducing.accumulators(n)
+    n_save = n_steps // save_every + 1 if save_every else 0
     out_x = np.full((n_save, n, nx), np.nan)
     out_mode = np.full((n_save, n), -1, dtype=np.int64)
     status = np.zeros(n, dtype=np.int64)
     n_events = np.zeros(n, dtype=np.int64)
-    run = compiled(system, "fixed_step").run_ensemble
+    run = compiled(system, "fixed_step", reducing.custom_kernel).run_ensemble
     previous = numba.get_num_threads()
     numba.set_num_threads(workers or previous)
     try:
         keys = member_keys(seed, n if member_index is None else np.asarray(member_index, dtype=np.int64))
         run(X, Z, M, run_P, keys, t0, dt, n_steps, int(save_every), sample_every,
-            history_span(system, lags), float(max_event_rate), int(chunk_size), out_x, out_mode, status, n_events)
+            history_span(system, lags), float(max_event_rate), int(chunk_size), out_x, out_mode, status, n_events,
+            reducing.table, reducing.frequencies, acc, custom)
     finally:
         numba.set_num_threads(previous)
+    summaries, summary_coords = reducing.finish(system, acc, custom)
     return EnsembleResult(
         system=system, t=t0 + dt * save_every * np.arange(n_save), x=out_x, mode=out_mode,
         x_final=X, z_final=Z, mode_final=M, status=status, n_events=n_events, seed=seed,
-        t_final=t0 + n_steps * dt, params=P,
+        t_final=t0 + n_steps * dt, params=P, summaries=summaries, summary_coords=summary_coords,
     )
 
 

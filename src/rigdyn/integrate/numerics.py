@@ -45,3 +45,6 @@ def hermite(th, dt, y0, f0, y1, f1):
 def dense(th, h, y, Q, out):
     for i in range(y.shape[0]):
         out[i] = y[i] + h * th * (Q[i, 0] + th * (Q[i, 1] + th * (Q[i, 2] + th * Q[i, 3])))
+
+# Reducer kinds: column 0 of the engine's reducer table (see rigdyn.integrate.reducers)
+REDUCE_WINDOW, REDUCE_LAST, REDUCE_SPECTRUM, REDUCE_EVENTS, REDUCE_MODE_TIME, REDUCE_CUSTOM = range(6)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -101,7 +102,7 @@ class EnsembleResult:
     Attributes
     ----------
     t : array (n_save,)
-        Saved times [s].
+        Saved times [s] (none when only reducers were asked for).
     x : array (n_save, members, n_states)
         Saved states; NaN after a member stopped early.
     mode : array (n_save, members)
@@ -116,6 +117,9 @@ class EnsembleResult:
         End of the time span [s].
     params : array (members or 1, n_params)
         Parameter rows used.
+    summaries : dict of xarray.Variable
+        The reducers' results by name, dims ("member", ...), with units and long names;
+        ``summary_coords`` holds the coordinates of their other dims (frequency, guard, mode).
     """
 
     system: System
@@ -130,15 +134,19 @@ class EnsembleResult:
     seed: int
     t_final: float
     params: np.ndarray
+    summaries: dict = dataclasses.field(default_factory=dict)
+    summary_coords: dict = dataclasses.field(default_factory=dict)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.x[..., self.system.state_names.index(name)]
 
     def to_xarray(self) -> xr.Dataset:
-        """Saved states (time, member), final states and status per member, with provenance."""
+        """Saved states (time, member), final states, summaries and status per member, with
+        provenance."""
         final = {f"{k}_final": v for k, v in _state_variables(self.system, self.x_final, ("member",)).items()}
         ds = xr.Dataset(
             _state_variables(self.system, self.x, ("time", "member")) | final
+            | self.summaries
             | {
                 "status": xr.Variable(("member",), self.status,
                                       {"units": "1", "long_name": "status code: "
@@ -146,7 +154,8 @@ class EnsembleResult:
                 "n_events": xr.Variable(("member",), self.n_events, {"units": "1", "long_name": "located events"}),
             },
             coords={"time": ("time", self.t, {"units": "s", "long_name": "time"}),
-                    "member": ("member", np.arange(self.x.shape[1]), {"units": "1", "long_name": "member index"})},
+                    "member": ("member", np.arange(len(self.status)), {"units": "1", "long_name": "member index"})}
+            | self.summary_coords,
         )
         ds.attrs |= _provenance(self.system, self.seed) | {"t_final": self.t_final}
         return ds

@@ -27,6 +27,10 @@ Work that gives nothing new is skipped, without changing what is computed:
 Constant lags are values read from ``p`` (see ``rigdyn.integrate.assemble``), so a new lag runs on
 the same compiled code; the ring holds ``max_lag`` seconds, computed from the values of each run.
 
+Reducers (``rigdyn.integrate.reducers``) are rows of an integer table over one accumulator row per
+member: ``reduce_point`` updates those that sample a grid point, ``reduce_event`` those that count
+events or time in modes; the trajectory is stored only when ``save_every`` > 0.
+
 ``run_ensemble`` runs ``member`` over chunks of members in parallel.
 """
 
@@ -34,7 +38,7 @@ the same compiled code; the ring holds ``max_lag`` seconds, computed from the va
 # guard_conditions, jump, lags), the system's kernels (inputs, sample, history), constants
 # (n_states, directions, terminal, n_guards, n_delays, n_inputs, delay_states, has_sample,
 # shared_lag_index, rhs_reads_delays, inputs_read_state, inputs_read_delays) and the decorators
-# lean and glue;
+# lean and glue; the Custom reducer's kernel custom_reducer;
 # rigdyn.core.codegen binds the decorators jit, inline and parallel and compiles the file once per
 # system structure.
 #
@@ -48,7 +52,9 @@ the same compiled code; the ring holds ``max_lag`` seconds, computed from the va
 
 from collections import namedtuple
 
-from rigdyn.integrate.numerics import EVENT_WINDOW, MAX_EVENTS_PER_STEP, ROOT_ITERATIONS, ROOT_RTOL, hermite
+from rigdyn.integrate.numerics import (EVENT_WINDOW, MAX_EVENTS_PER_STEP, REDUCE_CUSTOM, REDUCE_EVENTS, REDUCE_LAST,
+                                       REDUCE_MODE_TIME, REDUCE_SPECTRUM, REDUCE_WINDOW, ROOT_ITERATIONS, ROOT_RTOL,
+                                       hermite)
 
 # The buffers of one member (allocated once by member()).
 #   u, xd, lag, hist: inputs, delayed states, lags [s], history state, for one time point
@@ -254,6 +260,58 @@ def any_crossing(w, tb):
     return False
 
 
+@glue
+def reduce_point(n, t, x, u, z, p, mode, table, freqs, acc, custom):
+    """Every reducer that samples grid point n (time t [s], state x, inputs u)."""
+    for r in range(table.shape[0]):
+        kind, var, every, first, last, o, size, fo = (table[r, 0], table[r, 1], table[r, 2], table[r, 3],
+                                                      table[r, 4], table[r, 5], table[r, 6], table[r, 7])
+        if kind == REDUCE_EVENTS or kind == REDUCE_MODE_TIME or n < first or n > last or n % every != 0:
+            continue
+        if kind == REDUCE_CUSTOM:
+            custom_reducer(t, x, u, z, p, mode, custom)
+            continue
+        v = x[var] if var < n_states else u[var - n_states]
+        if kind == REDUCE_WINDOW:  # min and max keep a NaN, as numpy's do
+            if v < acc[o] or math.isnan(v):
+                acc[o] = v
+            if v > acc[o + 1] or math.isnan(v):
+                acc[o + 1] = v
+            acc[o + 2] += v
+            acc[o + 3] += v * v
+            acc[o + 4] += 1.0
+        elif kind == REDUCE_LAST:
+            taken = int(acc[o])
+            acc[o + 1 + taken % size] = v
+            acc[o] = taken + 1
+        elif kind == REDUCE_SPECTRUM:
+            acc[o] += 1.0
+            acc[o + 1] += v
+            for i in range(size):
+                c, s = math.cos(freqs[fo + i] * t), math.sin(freqs[fo + i] * t)
+                b = o + 2 + 4 * i
+                acc[b] += v * c
+                acc[b + 1] += v * s
+                acc[b + 2] += c
+                acc[b + 3] += s
+
+
+@glue
+def reduce_event(k, tk, old, t0, h, table, acc):
+    """The reducers that count guard k's crossing at tk [s] and the time in mode old until then;
+    k = -1 only closes the time in the mode a member ends in."""
+    for r in range(table.shape[0]):
+        kind, o = table[r, 0], table[r, 5]
+        start, end = t0 + table[r, 3] * h, t0 + table[r, 4] * h
+        if kind == REDUCE_EVENTS and k >= 0 and start <= tk <= end:
+            acc[o + k] += 1.0
+        elif kind == REDUCE_MODE_TIME:
+            a, b = max(acc[o], start), min(tk, end)
+            if b > a:
+                acc[o + 1 + old] += b - a
+            acc[o] = tk
+
+
 @lean
 def deriv_call(t, y, z, p, mode, t0, h, x0, w, newest, u, out):
     """deriv() as a call, for the event path (numba inlines @glue at every call site)."""
@@ -322,7 +380,7 @@ def first_crossing(ta, x, tb, z, p, mode, t0, h, x0, w, newest):
 
 
 @lean
-def take_event(k, tk, ta, x, z, p, mode, t0, h, x0, w, newest, max_rate, n_events):
+def take_event(k, tk, ta, x, z, p, mode, t0, h, x0, w, newest, max_rate, n_events, table, acc):
     """Integrate from ta to guard k's crossing at tk, apply its jump and re-arm the guards.
 
     Returns (delays ok, status, mode, events so far); x and w.k[0] then hold the state and the
@@ -331,8 +389,10 @@ def take_event(k, tk, ta, x, z, p, mode, t0, h, x0, w, newest, max_rate, n_event
     copy(w.xe, x)
     post = 1.0 if w.armed[k] < 0.0 else -1.0  # the side of the guard the crossing went to
     guards_call(tk, x, z, p, mode, t0, h, x0, w, newest, w.g_a)
+    old = mode
     mode = jump(k, tk, x, w.u, z, p, mode)
     n_events += 1
+    reduce_event(k, tk, old, t0, h, table, acc)
     status = Status.SUCCESS
     slot = n_events % EVENT_WINDOW
     if tk - w.times[slot] < EVENT_WINDOW / max_rate:
@@ -369,24 +429,35 @@ def take_event(k, tk, ta, x, z, p, mode, t0, h, x0, w, newest, max_rate, n_event
 
 @lean
 def integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_rate, out_x, out_mode, j,
-              x0, w):
-    """The steps of member j from x (in place, x0 its initial copy); returns (status, events, mode)."""
+              x0, w, table, freqs, acc, custom):
+    """The steps of member j from x (in place, x0 its initial copy), its reducers' accumulators acc
+    and custom updated; returns (status, events, mode)."""
     nx = n_states  # a constant: LLVM unrolls and vectorises the loops over the state
     size = w.ring_x.shape[0]
     n_events = 0
     status = Status.SUCCESS
     # the ring row of step n (n % size) and the steps to the next save, counted rather than divided
     row, to_save = 0, 0
+    reducing = table.shape[0] > 0
+    t_reached = t0  # the last grid time reached with a good state
     for n in range(n_steps + 1):
         t = t0 + n * h
-        if to_save == 0:
+        if save_every > 0 and to_save == 0:
             for i in range(nx):
                 out_x[n // save_every, j, i] = x[i]
             out_mode[n // save_every, j] = mode
             to_save = save_every
         to_save -= 1
         if n == n_steps or status != Status.SUCCESS:
+            if reducing:  # this point's inputs, which the step loop below has not computed
+                for i in range(nx):
+                    w.ring_x[row, i] = x[i]
+                input_values(t, x, z, p, t0, h, x0, w, n, w.u)
+                reduce_point(n, t, x, w.u, z, p, mode, table, freqs, acc, custom)
+                if status == Status.SUCCESS:
+                    t_reached = t
             break
+        t_reached = t
         for i in range(nx):
             w.ring_x[row, i] = x[i]
         sampling = has_sample and n % sample_every == 0
@@ -401,6 +472,8 @@ def integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_
             ok &= deriv(t, x, z, p, mode, t0, h, x0, w, n, w.u, w.k[0])
         for i in range(nx):
             w.ring_f[row, i] = w.k[0][i]
+        if reducing:
+            reduce_point(n, t, x, w.u, z, p, mode, table, freqs, acc, custom)
         if n_guards > 0:
             if n == 0 or sampling:
                 guards_call(t, x, z, p, mode, t0, h, x0, w, n, w.g_a)
@@ -420,7 +493,7 @@ def integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_
                 break
             first, t_first = first_crossing(ta, x, tb, z, p, mode, t0, h, x0, w, n)
             event_ok, status, mode, n_events = take_event(first, t_first, ta, x, z, p, mode, t0, h, x0, w, n,
-                                                          max_rate, n_events)
+                                                          max_rate, n_events, table, acc)
             ok &= event_ok
             if status != Status.SUCCESS:
                 break
@@ -433,28 +506,31 @@ def integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_
             if not math.isfinite(x[i]):
                 status = Status.NON_FINITE
         row = row + 1 if row + 1 < size else 0
+    if reducing:
+        reduce_event(-1, t_reached, mode, t0, h, table, acc)
     return status, n_events, mode
 
 
 @jit
 def member(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_lag, max_rate,
-           out_x, out_mode, j):
+           out_x, out_mode, j, table, freqs, acc, custom):
     """One member: its buffers (the ring holds max_lag [s] of steps), then integrate()."""
     size = int(math.ceil(max_lag / h)) + 3 if n_delays > 0 else 2
     w = new_work(n_states, size)
     return integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_rate, out_x, out_mode, j,
-                     x.copy(), w)
+                     x.copy(), w, table, freqs, acc, custom)
 
 
 @parallel
 def run_ensemble(X, Z, M, P, keys, t0, h, n_steps, save_every, sample_every, max_lag, max_rate, chunk,
-                 out_x, out_mode, status, n_events):
-    """Every member, chunks of ``chunk`` members in parallel; results in place."""
+                 out_x, out_mode, status, n_events, table, freqs, acc, custom):
+    """Every member, chunks of ``chunk`` members in parallel; results (and the reducers'
+    accumulator rows acc, custom) in place."""
     n = X.shape[0]
     shared = P.shape[0] == 1
     for c in numba.prange((n + chunk - 1) // chunk):
         for j in range(c * chunk, min(n, (c + 1) * chunk)):
             pj = P[0] if shared else P[j]
             st, ne, m = member(X[j], Z[j], M[j], pj, keys[j], t0, h, n_steps, save_every,
-                               sample_every, max_lag, max_rate, out_x, out_mode, j)
+                               sample_every, max_lag, max_rate, out_x, out_mode, j, table, freqs, acc[j], custom[j])
             status[j], n_events[j], M[j] = st, ne, m
