@@ -25,7 +25,6 @@ import time
 
 import numba
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from rigdyn.drillstring.control import SlidingModeParams, drill_loop, loop_initial_state
 from rigdyn.drillstring.presets import ACTUATOR_DELAY, ACTUATOR_FLOOR, fig_4_8_params, smc_case
@@ -101,6 +100,8 @@ def engine(settings: np.ndarray, duration: float, dt: float, workers: int | None
 
 def scipy_member(w_d: float, lam: float, duration: float) -> float:
     """One member with solve_ivp: method of steps for the delay, events for stick and slip."""
+    from scipy.integrate import solve_ivp  # here: the engine's process does not load it
+
     plant = fig_4_8_params()
     ctl = smc_case(1, floor=ACTUATOR_FLOOR).replace(target_speed=w_d, surface_gain=lam)
     law, d = plant.law, ACTUATOR_DELAY

@@ -53,6 +53,13 @@ Workloads (full size; ``--quick`` shrinks every one to seconds, for CI: nothing 
 map.pendulum_rotation) at their full sizes (targets: 10 minutes each on 2 cores) or, with ``--quick``,
 their quick variants (30 s), each in a fresh process from warm kernel caches, with its peak memory.
 
+``--million`` runs case c of the Fig. 6.23 study (both runs of each realisation, the statistics and
+the densities) through ``rigdyn run`` with 10^3 and with ``--million-members`` (default 10^6)
+realisations, in-process and on ``--cluster local:N``, each in a fresh process writing its chunks to
+a store as it goes: wall time, members per second of the case's job, the peak memory of the largest
+process (the rigdyn process or a Dask worker) and whether the two executions gave the same numbers.
+``--million-duration`` shortens each run's rig time (default the study's 100 s) to fit a session.
+
 ``--scaling`` adds W1's throughput at 250 ... 16 000 members and with 1 and 2 threads; ``--compile``
 times ``rigdyn reproduce --quick`` with empty and with warm kernel caches (several minutes) and the
 README's bouncing-ball example as a script in a first and a second process (``--only ''`` skips the
@@ -613,6 +620,52 @@ def compile_times() -> None:
     script_times()
 
 
+# runs a command and prints the peak resident memory [kB] of the largest process it started (the
+# command itself, or a Dask worker: every level waits for its children, so each one counts)
+LARGEST_PROCESS = ("import resource, subprocess, sys; r = subprocess.run(sys.argv[1:]); "
+                   "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss); sys.exit(r.returncode)")
+
+
+def million(members: int, duration: float, workers: int) -> None:
+    """Case c of Fig. 6.23 with 10^3 and ``members`` realisations, in-process and on a local Dask
+    cluster (see the module docstring)."""
+    import xarray as xr
+
+    print(f"\nFig. 6.23 case c, {duration:g} s of rig time per run, through rigdyn run ({workers} workers)")
+    print(f"{'realisations':>12} {'execution':<14}{'wall s':>9}{'job s':>9}{'members/s':>11}{'peak MB':>9}  note")
+    work = Path(tempfile.mkdtemp(prefix="rigdyn-million-"))
+    rates = {}
+    for n in (1000, members):
+        rotation = {}
+        for how, flags in (("in-process", ["--workers", str(workers)]), (f"local:{workers}", ["--cluster", f"local:{workers}"])):
+            config = work / f"case_c_{n}.toml"
+            config.write_text(f'scenario = "fig6.23"\ncases = ["c"]\nrealisations = {n}\nduration_s = {duration}\n')
+            out = work / f"out_{n}_{how.replace(':', '_')}"
+            start = time.perf_counter()
+            proc = subprocess.run([sys.executable, "-c", LARGEST_PROCESS, sys.executable, "-m", "rigdyn", "run",
+                                   str(config), "--out", str(out), *flags], capture_output=True, text=True)
+            wall = time.perf_counter() - start
+            if proc.returncode != 0:
+                print(f"{n:>12} {how:<14} failed: {proc.stderr.strip().splitlines()[-1:]}")
+                continue
+            peak = int(proc.stdout.split()[-1]) / 1024
+            with xr.open_dataset(out / "fig6.23.nc") as ds:
+                job_s = float(ds["seconds"].sum())
+                rotation[how] = ds["rotation_number"].values.copy()
+            rate = n / job_s
+            rates.setdefault(how, {})[n] = rate
+            note = ""
+            if len(rotation) == 2:
+                a, b = rotation.values()
+                note = f"R identical to in-process for {int(np.sum(a == b))} of {a.size} runs"
+            print(f"{n:>12} {how:<14}{wall:>9.1f}{job_s:>9.1f}{rate:>11.0f}{peak:>9.0f}  {note}")
+            shutil.rmtree(out, ignore_errors=True)
+    for how, r in rates.items():
+        if len(r) == 2:
+            print(f"  {how}: throughput at {members} realisations / at 1000: {r[members] / r[1000]:.2f}")
+    shutil.rmtree(work, ignore_errors=True)
+
+
 def readme_example() -> str:
     """The first Python example of the README (the bouncing ball), timed: the time.time() after its
     first solve, and the numba compilations of the process."""
@@ -663,6 +716,10 @@ def main() -> int:
     parser.add_argument("--compile", action="store_true",
                         help="time rigdyn reproduce --quick cold and warm, and the README example as a script")
     parser.add_argument("--maps", action="store_true", help="time the parameter maps (map.*)")
+    parser.add_argument("--million", action="store_true",
+                        help="Fig. 6.23 case c with 10^3 and 10^6 realisations, in-process and on local Dask")
+    parser.add_argument("--million-members", type=int, default=1_000_000, help="realisations of the large run")
+    parser.add_argument("--million-duration", type=float, default=100.0, help="rig time of each run [s]")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     parser.add_argument("--size", default="full", help=argparse.SUPPRESS)
     parser.add_argument("--members", type=int, help=argparse.SUPPRESS)
@@ -727,6 +784,8 @@ def main() -> int:
         maps(size, workers)
     if args.compile:
         compile_times()
+    if args.million:
+        million(args.million_members, args.million_duration, workers)
     if args.json:
         for r in rows:
             r.pop("output", None)

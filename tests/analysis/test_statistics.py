@@ -162,3 +162,16 @@ def test_rejects_bad_input(call, field):
     with pytest.raises(ConfigError) as error:
         call()
     assert error.value.field == field
+
+
+def test_kernel_density_in_blocks_equals_one_product(monkeypatch):
+    """Blocks of samples (for a million members) change only the rounding of the sums."""
+    import rigdyn.analysis.statistics as statistics
+
+    samples = np.random.default_rng(5).normal(size=2_000)
+    grid = np.linspace(-3.0, 3.0, 41)
+    whole = statistics.kernel_density(samples, grid, n_boot=20, seed=3)
+    monkeypatch.setattr(statistics, "KDE_BLOCK", 300)
+    blocks = statistics.kernel_density(samples, grid, n_boot=20, seed=3)
+    for name in ("density", "low", "high"):
+        np.testing.assert_allclose(getattr(blocks, name), getattr(whole, name), rtol=1e-12, atol=1e-15)

@@ -21,6 +21,7 @@ from rigdyn.analysis.statistics import ProportionEstimate, proportion_interval
 from rigdyn.core.system import System
 from rigdyn.errors import ConfigError, Status
 from rigdyn.integrate.ensemble import simulate_ensemble
+from rigdyn.integrate.reducers import Last
 
 __all__ = ["UNCLASSIFIED", "Basins", "basins_of_attraction", "mirror_agreement", "state_grid"]
 
@@ -148,7 +149,7 @@ def basins_of_attraction(
     workers : int, optional
         Threads of the ensemble engine.
     memory_limit : float
-        Bytes of saved states per block of members.
+        Bytes of recorded samples per block of members.
     extend : int
         Rounds in which the members still unclassified (but integrated successfully) continue from
         where they stopped for another ``t_span`` length and are classified again: long transients
@@ -170,7 +171,10 @@ def basins_of_attraction(
     record = n_save if record is None else record
     if not (isinstance(record, (int, np.integer)) and 2 <= record <= n_save):
         raise ConfigError("record", record, f"an integer in [2, {n_save}] (saved samples)")
-    block = max(1, int(memory_limit // (n_save * system.n_states * 8)))
+    block = max(1, int(memory_limit // (record * system.n_states * 8)))
+    # the last record samples of every state, kept by the engine (no trajectory stored)
+    keep = [Last(name, record, every=save_every) for name in system.state_names]
+    saves = dt * save_every * np.arange(n_save)[-record:]  # their times less the run's start [s]
     if not (isinstance(extend, (int, np.integer)) and extend >= 0):
         raise ConfigError("extend", extend, "an integer >= 0")
     labels = np.empty(n, dtype=np.int64)
@@ -182,8 +186,9 @@ def basins_of_attraction(
         x, z, mode, span = states[start:stop], None, None, (t0, t1)
         for round_ in range(extend + 1):
             result = simulate_ensemble(system, x, span, dt, params=params, z0=z, mode0=mode,
-                                       seed=seed + start + round_ * n, save_every=save_every, workers=workers)
-            f = np.asarray(featurize(result.t[-record:], result.x[-record:]), dtype=float)
+                                       seed=seed + start + round_ * n, reducers=keep, workers=workers)
+            samples = np.stack([result.summaries[f"{name}_last"].values.T for name in system.state_names], axis=-1)
+            f = np.asarray(featurize(span[0] + saves, samples), dtype=float)
             if f.ndim != 2 or f.shape[0] != members.size:
                 raise ConfigError("featurize", f"output of shape {f.shape}", f"shape ({members.size}, n_features)")
             g = np.asarray(group(f), dtype=np.int64)

@@ -12,7 +12,6 @@ from typing import Literal
 import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import CubicHermiteSpline, CubicSpline, make_interp_spline
 
 from rigdyn.errors import ConfigError
 
@@ -81,15 +80,17 @@ def _interpolate(
     if kind != "hermite" and dxdt is not None:
         # Derivatives that would be silently ignored usually mean the wrong method was asked for.
         raise ConfigError("method", kind, "'hermite' or None when dxdt is given")
+    from scipy import interpolate  # here: scipy.interpolate costs 40 MB to import
+
     if kind == "hermite":
         slopes = _states(dxdt, times.size, "dxdt")
         if slopes.shape != states.shape:
             raise ConfigError("dxdt", f"shape {slopes.shape}", f"the shape of x, {states.shape}")
-        spline = CubicHermiteSpline(times, states, slopes, axis=0)
+        spline = interpolate.CubicHermiteSpline(times, states, slopes, axis=0)
     elif kind == "cubic":
-        spline = CubicSpline(times, states, axis=0)
+        spline = interpolate.CubicSpline(times, states, axis=0)
     else:
-        spline = make_interp_spline(times, states, k=1, axis=0)
+        spline = interpolate.make_interp_spline(times, states, k=1, axis=0)
     return np.asarray(spline(at), dtype=float).reshape(at.size, *states.shape[1:])
 
 

@@ -15,6 +15,8 @@ from scipy import stats
 
 from rigdyn.errors import ConfigError
 
+KDE_BLOCK = 50_000  # samples per block of the kernel matrix in kernel_density
+
 
 @dataclass(frozen=True)
 class MeanEstimate:
@@ -383,7 +385,7 @@ def kernel_density(
     n_boot resamples drawn with replacement, and the alpha/2 and 1 - alpha/2 quantiles are taken
     at each grid point. Holding h fixed makes the band one for the smoothed density (the true
     density convolved with the kernel): the smoothing bias, O(h^2), is not included. Memory grows
-    as (g + n_boot) * n.
+    as 2 n_boot n bytes (the resample counts), plus g times a block of 50 000 samples.
     """
     values = _samples(samples, 2)
     points = np.asarray(grid, dtype=float)
@@ -398,11 +400,23 @@ def kernel_density(
     if bw_method not in ("scott", "silverman") and not is_factor:
         raise ConfigError("bw_method", bw_method, "'scott', 'silverman' or a number > 0")
     bandwidth = float(np.sqrt(stats.gaussian_kde(values, bw_method=bw_method).covariance[0, 0]))
-    kernel = stats.norm.pdf(points[:, None], loc=values[None, :], scale=bandwidth) / values.size
     rng = np.random.default_rng(np.random.SeedSequence(seed))
     # A resample only changes how often each sample appears, so its estimate is kernel @ counts.
+    # The counts are kept as 16-bit integers and the kernel is built a block of samples at a time,
+    # so that a million samples need n_boot * 2 MB rather than (g + n_boot) * 8 MB; up to one block
+    # the arithmetic is that of a single product.
     n = values.size
-    counts = np.stack([np.bincount(rng.integers(0, n, n), minlength=n) for _ in range(n_boot)])
+    counts = np.empty((n_boot, n), dtype=np.uint16)
+    for b in range(n_boot):
+        drawn = np.bincount(rng.integers(0, n, n), minlength=n)
+        if drawn.max() > np.iinfo(np.uint16).max:  # never in practice: about Poisson(1) per sample
+            raise ConfigError("samples", f"{n} samples", "a resample that draws no sample 65536 times")
+        counts[b] = drawn
+    density, resampled = np.zeros(points.size), np.zeros((n_boot, points.size))
+    for a in range(0, n, KDE_BLOCK):
+        kernel = stats.norm.pdf(points[:, None], loc=values[None, a:a + KDE_BLOCK], scale=bandwidth) / n
+        density += kernel.sum(axis=1)
+        resampled += counts[:, a:a + KDE_BLOCK].astype(np.float64) @ kernel.T
     alpha = 1 - confidence
-    low, high = np.quantile(counts @ kernel.T, [alpha / 2, 1 - alpha / 2], axis=0)
-    return KernelDensity(points, kernel.sum(axis=1), low, high, bandwidth, confidence)
+    low, high = np.quantile(resampled, [alpha / 2, 1 - alpha / 2], axis=0)
+    return KernelDensity(points, density, low, high, bandwidth, confidence)

@@ -31,6 +31,12 @@ Kernels write into the arrays they are given and allocate none: the integrators 
 compiled without numba's reference counting (its atomic count updates cost more than a stage's
 arithmetic), and numba compiles a callee with its caller's setting. A kernel that must allocate
 declares ``numba.njit(_nrt=True)``.
+
+A kernel that runs at every stage (a vector field, an input law, a guard) is fastest declared
+``numba.njit(_nrt=False, forceinline=True)``: LLVM then inlines it into the integrator's loop, where a
+call passes the descriptor of every array argument (seven numbers each). On the drill string's
+delayed sliding-mode loop this makes the ensemble engine 1.8 times as fast, at no extra compile
+time; numba's own ``inline="always"`` inlines as well but at three times the compile time.
 """
 
 from __future__ import annotations

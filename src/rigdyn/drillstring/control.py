@@ -175,8 +175,9 @@ class SoftTorqueParams(TopDriveParams):
 # ---- kernels (pc in the shared layout) -----------------------------------------------------------
 # The command, the derivative and the switching guard run at every integrator stage. _nrt=False
 # compiles them without reference counting: a call from the integrators then passes its arrays
-# without the atomic count updates that cost more than these kernels compute. They allocate nothing;
-# the restart runs only at switchings and keeps numba's defaults.
+# without the atomic count updates that cost more than these kernels compute; forceinline lets LLVM
+# inline them into the integrators' loops (see core.system). They allocate nothing; the restart runs
+# only at switchings and keeps numba's defaults.
 
 @numba.njit(cache=True, inline="always")
 def controller_on(t, pc):
@@ -216,7 +217,7 @@ def _soft_torque_error(y, xc, pc):
     return pc[_WD] - y[0] - pc[_G + 2] * (t_string - xc[1])
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def top_drive_command(t, y, yd, xc, zc, pc, out):
     law = int(pc[_LAW])
     if not controller_on(t, pc):
@@ -230,7 +231,7 @@ def top_drive_command(t, y, yd, xc, zc, pc, out):
     out[0] = min(max(torque, pc[_FLOOR]), pc[_CEIL])
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def top_drive_derivative(t, y, xc, pc, dxc):
     for i in range(dxc.shape[0]):
         dxc[i] = 0.0
@@ -254,7 +255,7 @@ def top_drive_derivative(t, y, xc, pc, dxc):
         dxc[1] = (_string_torque_estimate(y, pc[_G + 4], pc[_G + 5]) - xc[1]) / pc[_G + 3]
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def _next_switch(t, y, xc, zc, pc):
     """t minus the next switching time; zc[0] counts the switchings so far (even: off)."""
     n = int(zc[0])

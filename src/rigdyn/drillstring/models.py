@@ -113,8 +113,9 @@ class TwoDofParams(BitRockFields):
 # ---- 1-DOF kernels: p = [law(6) | J, c, k, w_t, A_p, w_p, theta_p] ------------------------------
 # The vector fields and guards run at every integrator stage. _nrt=False compiles them without
 # reference counting: a call from the integrators then passes its arrays without the atomic count
-# updates that cost more than these kernels compute. They allocate nothing; the resets run only at
-# events and keep numba's defaults.
+# updates that cost more than these kernels compute; forceinline lets LLVM inline them into the
+# integrators' loops, where a call would pass every array's descriptor (see core.system). They
+# allocate nothing; the resets run only at events and keep numba's defaults.
 
 @numba.njit(cache=True, inline="always")
 def one_dof_top_speed(t, p):
@@ -128,20 +129,20 @@ def _one_dof_string_torque(t, x, p):
     return p[7] * (one_dof_top_speed(t, p) - x[1]) + p[8] * x[0]
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def one_dof_slip(t, x, u, p, dx):
     w_top = one_dof_top_speed(t, p)
     dx[0] = w_top - x[1]
     dx[1] = (p[7] * (w_top - x[1]) + p[8] * x[0] - slip_kernel(x[1], p)) / p[6]
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def one_dof_stick(t, x, u, p, dx):
     dx[0] = one_dof_top_speed(t, p)
     dx[1] = 0.0
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def one_dof_breakaway(t, x, u, z, p):
     return _one_dof_string_torque(t, x, p) - breakaway_kernel(p)
 
@@ -167,19 +168,19 @@ def _two_dof_top(x, u, p, dx):
     dx[1] = x[0] - x[2]
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def two_dof_slip(t, x, u, p, dx):
     _two_dof_top(x, u, p, dx)
     dx[2] = (_two_dof_string_torque(x, p) - slip_kernel(x[2], p)) / p[8]
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def two_dof_stick(t, x, u, p, dx):
     _two_dof_top(x, u, p, dx)
     dx[2] = 0.0
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def two_dof_breakaway(t, x, u, z, p):
     return _two_dof_string_torque(x, p) - breakaway_kernel(p)
 
@@ -191,12 +192,12 @@ def two_dof_stop(t, x, u, z, p):
     return 0 if _two_dof_string_torque(x, p) < breakaway_kernel(p) else 1
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def _bit_speed_1(t, x, u, z, p):
     return x[1]
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def _bit_speed_2(t, x, u, z, p):
     return x[2]
 

@@ -28,7 +28,6 @@ from typing import Literal
 
 import numba
 import numpy as np
-from scipy import integrate
 
 from rigdyn.errors import ConfigError
 
@@ -238,6 +237,8 @@ def slip_torque_quadrature(speed: float, law: TorqueLaw, radius: float) -> float
 
     def integrand(r: float) -> float:
         return (mu_k + (mu_s - mu_k) * math.exp(-d_c * r * v) + mu_str * r * v) * r * r
+
+    from scipy import integrate  # here: the models need no scipy.integrate
 
     value, _ = integrate.quad(integrand, 0.0, radius, epsabs=0.0, epsrel=1e-13, limit=200)
     return 2.0 * law.wob / radius**2 * value

@@ -24,6 +24,7 @@ from rigdyn.errors import Status
 from rigdyn.examples.driven_pendulum import DrivenPendulumParams, driven_pendulum
 from rigdyn.execute.job import Job, simulate_members
 from rigdyn.execute.parameter_map import Axis, parameter_map_job
+from rigdyn.integrate.reducers import Last
 
 __all__ = ["BasinGridConfig", "PendulumEnsembleConfig", "basin_grid_job", "monte_carlo_job", "rotation_map_job"]
 
@@ -81,8 +82,9 @@ def _simulate(config: PendulumEnsembleConfig, x0: np.ndarray, params: np.ndarray
     window = max(1, round(config.window_s / config.step_s))
     steps = window * math.ceil(round(config.duration_s / config.step_s) / window)
     ens = simulate_members(driven_pendulum(config.params()), x0, (0.0, steps * config.step_s), config.step_s,
-                           members=members, seed=seed, params=params, save_every=window)
-    turns = (ens.x[-1, :, 0] - ens.x[-2, :, 0]) / (2 * np.pi)
+                           members=members, seed=seed, params=params, reducers=[Last("theta", 2, every=window)])
+    ends = ens.summaries["theta_last"].values  # the angle at the start and the end of the last window
+    turns = (ends[:, 1] - ends[:, 0]) / (2 * np.pi)
     label = np.where(turns >= 1.0, 1, np.where(turns <= -1.0, 2, 0)).astype(np.int8)
     label[ens.status != Status.SUCCESS] = -1
     return {"theta0": x0[:, 0], "omega0": x0[:, 1], "theta_final": ens.x_final[:, 0],

@@ -22,7 +22,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.optimize import least_squares
 
 from rigdyn.errors import ConfigError, RigdynError
 
@@ -171,6 +170,8 @@ def fit_least_squares(
 
     def weighted(p: np.ndarray) -> np.ndarray:
         return (np.asarray(model(x, *p), dtype=float) - y) / s
+
+    from scipy.optimize import least_squares  # here: a model that is not fitted needs no scipy.optimize
 
     solution = least_squares(weighted, p0, method="trf", x_scale="jac",
                              bounds=bounds if bounds is not None else (-np.inf, np.inf),

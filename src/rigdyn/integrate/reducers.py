@@ -43,6 +43,8 @@ from rigdyn.errors import ConfigError
 from rigdyn.integrate.numerics import (REDUCE_CUSTOM, REDUCE_EVENTS, REDUCE_LAST, REDUCE_MODE_TIME,
                                        REDUCE_SPECTRUM, REDUCE_WINDOW)
 
+__all__ = ["Custom", "EventCounts", "Last", "ModeTimes", "Spectrum", "Window"]
+
 TABLE_COLUMNS = 8  # kind, variable, every, first step, last step, offset, size, frequency offset
 
 

@@ -47,7 +47,8 @@ events or time in modes; the trajectory is stored only when ``save_every`` > 0.
 # call otherwise increments and decrements the count of each array argument, atomic operations that
 # cost several times the arithmetic of a step. The small functions that pass the buffers around
 # (@glue) are inlined by numba into integrate(), since a call copies every buffer's descriptor; the
-# system's kernels stay calls with a few arrays each.
+# system's kernels are calls unless they declare forceinline (see rigdyn.core.system), which lets
+# LLVM inline them.
 # ruff: noqa: F821
 
 from collections import namedtuple
