@@ -24,6 +24,7 @@ def _reproduce(out: Path, *args: str) -> dict:
     if summary.is_file() and json.loads(summary.read_text())["quick"] == ("--quick" in args) \
             and os.environ.get("RIGDYN_REUSE_RUN"):
         return json.loads(summary.read_text())
+    summary.unlink(missing_ok=True)  # a run that fails must not leave an older summary to be read
     done = subprocess.run([sys.executable, "-m", "rigdyn", "reproduce", *args, "--out", str(out)],
                           cwd=ROOT, capture_output=True, text=True)
     sys.stdout.write(done.stdout[-4000:])

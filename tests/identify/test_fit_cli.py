@@ -113,10 +113,10 @@ def test_a_rank_deficient_fit_names_the_parameters_the_data_do_not_determine(tmp
 
 
 def test_a_fit_that_does_not_converge_says_what_to_try(tmp_path, monkeypatch):
-    import rigdyn.identify.fit as engine
+    import scipy.optimize  # the fit imports least_squares from it when it runs
 
-    original = engine.least_squares
-    monkeypatch.setattr(engine, "least_squares", lambda *a, **k: original(*a, **{**k, "max_nfev": 1}))
+    original = scipy.optimize.least_squares
+    monkeypatch.setattr(scipy.optimize, "least_squares", lambda *a, **k: original(*a, **{**k, "max_nfev": 1}))
     out = tmp_path / "out"
     result = fit("free-decay", str(RECORDS / "synthetic_free_decay_low.csv"), "--inertia", "1.13", "--out", str(out))
     assert_refused(result, out, "the free-decay fit did not converge", "evaluations", "try", "--window")
