@@ -178,10 +178,10 @@ LOOP_SOURCE = """
 # What the integrators call at every stage is compiled without reference counting (_nrt=False), as
 # in rigdyn.integrate.assemble: a call then passes its arrays without atomic count updates, which
 # otherwise cost more than the loop's arithmetic; such code allocates nothing. The thin wrappers
-# around the controller's kernels (glue) are inlined by numba into the integrators, which then call
-# the plant's and the controller's kernels directly.
+# around the controller's kernels (glue) are inlined by LLVM into the integrators (forceinline),
+# which then call the plant's and the controller's kernels directly.
 lean = numba.njit(cache="__file__" in globals(), nogil=True, error_model="numpy", _nrt=False)
-glue = numba.njit(nogil=True, error_model="numpy", _nrt=False, inline="always")
+glue = numba.njit(nogil=True, error_model="numpy", _nrt=False, forceinline=True)
 # sample() and history() allocate: they keep the reference counting even when called from lean code
 # (numba otherwise compiles a callee with its caller's setting)
 counted = numba.njit(cache="__file__" in globals(), nogil=True, error_model="numpy", _nrt=True)

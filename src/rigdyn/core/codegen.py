@@ -445,7 +445,7 @@ from rigdyn.errors import Status
 
 # nogil: threads of a process (sweeps, executors) can run kernels side by side. "inline" helpers are
 # left to LLVM's inliner (rare calls: jumps, resets); helpers called at every stage with many arrays
-# are the integrators' "glue" (rigdyn.integrate.assemble.LEAN), which numba inlines, because such a
+# are the integrators' "glue" (rigdyn.integrate.assemble.LEAN), which LLVM inlines, because such a
 # call copies every array descriptor and costs more than the stage's arithmetic.
 # error_model="numpy": a division by zero gives inf/nan (ending the run as NON_FINITE) instead of a
 # Python exception, whose check in every division made ensemble loops several times slower.

@@ -4,8 +4,9 @@ The modes and guards of a system are data; the integrators need one vector field
 and one jump function that dispatch on the mode and the guard index. These are generated as source
 with one branch per mode or guard, followed by the integrator's template
 (``integrate/templates/<kind>.py``), and compiled by :mod:`rigdyn.core.codegen` with the
-system's kernels bound by name, so numba inlines the model code into the integrator's loops and
-caches the machine code on disk.
+system's kernels bound by name, so the compiler can inline the model code into the integrator's
+loops (kernels that declare forceinline, and the integrators' glue) and numba caches the machine code
+on disk.
 
 Dispatch signatures (one member, 1-D arrays):
 
@@ -45,10 +46,13 @@ from rigdyn.integrate.reducers import no_reducer
 # Decorators of the generated integrator modules (see the cost model in templates/fixed_step.py):
 # lean: compiled without reference counting (_nrt=False), so a call passes its arrays without the
 # atomic count updates that otherwise cost more than a stage's work; such code allocates nothing.
-# glue: the same, inlined by numba into its callers. A generated module is cached when it is a file.
+# glue: the same, inlined by LLVM into its callers (forceinline): a call would copy every buffer's
+# descriptor. numba's own inline="always" inlined them too, but copied and typed each body again at
+# every call site, which made a module's compile about a quarter longer. A generated module is
+# cached when it is a file.
 LEAN = """\
 lean = numba.njit(cache="__file__" in globals(), nogil=True, error_model="numpy", _nrt=False)
-glue = numba.njit(nogil=True, error_model="numpy", _nrt=False, inline="always")
+glue = numba.njit(nogil=True, error_model="numpy", _nrt=False, forceinline=True)
 """
 
 

@@ -29,7 +29,7 @@ of the system's discrete update. The history reaches ``max_lag`` back, also from
 # guard_values, jump, lags), the system's kernels (sample, history) and constants (directions,
 # terminal, n_guards, n_delays, n_inputs, delay_states, has_sample); rigdyn.core.codegen binds
 # the decorators jit, inline and parallel and compiles the file once per system structure. The
-# per-stage helpers are @glue (assemble.LEAN): inlined by numba, so a stage passes no arrays in a call.
+# per-stage helpers are @glue (assemble.LEAN): inlined by LLVM, so a stage passes no arrays in a call.
 # ruff: noqa: F821
 
 from rigdyn.integrate.numerics import A, B, C, E, EVENT_WINDOW, INTERIOR, P, ROOT_ITERATIONS, dense

@@ -46,7 +46,7 @@ events or time in modes; the trajectory is stored only when ``save_every`` > 0.
 # everything it runs after that is compiled without numba's reference counting (@lean, @glue): a
 # call otherwise increments and decrements the count of each array argument, atomic operations that
 # cost several times the arithmetic of a step. The small functions that pass the buffers around
-# (@glue) are inlined by numba into integrate(), since a call copies every buffer's descriptor; the
+# (@glue) are inlined by LLVM into integrate(), since a call copies every buffer's descriptor; the
 # system's kernels are calls unless they declare forceinline (see rigdyn.core.system), which lets
 # LLVM inline them.
 # ruff: noqa: F821
@@ -202,7 +202,7 @@ def guards_at(t, y, z, p, mode, t0, h, x0, w, newest, g):
 def rk4(t, y, dt, z, p, mode, t0, h, x0, w, newest, out):
     """RK4 from (t, y) over dt with w.k[0] = f(t, y); the last stage's inputs stay in w.u_end."""
     # explicit loops: array expressions would allocate a temporary at every stage; one loop over
-    # the stages: numba inlines the field once
+    # the stages: the field is inlined once
     nx = n_states  # a constant: LLVM unrolls and vectorises the loops over the state
     ok = True
     for s in range(1, 4):
