@@ -14,7 +14,7 @@ The public API::
 
 __version__ = "0.1.0"
 
-import importlib
+from rigdyn.lazy import lazy_attributes
 
 # Where each public name lives; imported on first use, so that `rigdyn --version` or `rigdyn list`
 # does not pay for numba and xarray.
@@ -28,16 +28,7 @@ _PUBLIC = {
 }
 
 
-def __getattr__(name: str):
-    if name not in _PUBLIC:
-        raise AttributeError(f"module 'rigdyn' has no attribute {name!r}")
-    value = getattr(importlib.import_module(_PUBLIC[name]), name)
-    globals()[name] = value  # later lookups skip this function
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_PUBLIC))
+__getattr__, __dir__ = lazy_attributes(__name__, _PUBLIC)
 
 
 __all__ = [

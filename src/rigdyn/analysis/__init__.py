@@ -2,7 +2,7 @@
 Monte-Carlo statistics and the characteristic roots of linear delay equations. Inputs and outputs are SI (s, Hz, rad) or in the unit of the signal given.
 """
 
-import importlib
+from rigdyn.lazy import lazy_attributes
 
 # Where each public name lives; imported on first use, so that a process that needs one measure
 # does not load scipy.stats and scipy.signal with the others.
@@ -30,16 +30,7 @@ _PUBLIC = {
 }
 
 
-def __getattr__(name: str):
-    if name not in _PUBLIC:
-        raise AttributeError(f"module 'rigdyn.analysis' has no attribute {name!r}")
-    value = getattr(importlib.import_module(_PUBLIC[name]), name)
-    globals()[name] = value  # later lookups skip this function
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_PUBLIC))
+__getattr__, __dir__ = lazy_attributes(__name__, _PUBLIC)
 
 
 __all__ = [
