@@ -52,6 +52,7 @@ def test_no_trajectory_is_kept_with_reducers():
     assert ens.x.shape[0] == 0 and ens.t.size == 0
     ds = ens.to_xarray()
     assert ds["x_max"].attrs["units"] == "m" and ds["x_max"].dims == ("member",)
+    assert "time" not in ds.dims and "x" not in ds and ds["x_final"].dims == ("member",)
     np.testing.assert_allclose(ds["x_max"].values, np.hypot([1.0, 0.3, -0.2, 0.0, 2.0], [0.0, -0.4, 0.75, 0.05, 1.0]),
                                rtol=1e-4)
 

@@ -141,11 +141,14 @@ class EnsembleResult:
         return self.x[..., self.system.state_names.index(name)]
 
     def to_xarray(self) -> xr.Dataset:
-        """Saved states (time, member), final states, summaries and status per member, with
-        provenance."""
+        """Saved states (time, member; left out when none were saved), final states, summaries and
+        status per member, with provenance."""
         final = {f"{k}_final": v for k, v in _state_variables(self.system, self.x_final, ("member",)).items()}
+        saved = self.t.size > 0  # no trajectory when only reducers were asked for
+        trajectory = _state_variables(self.system, self.x, ("time", "member")) if saved else {}
+        time = {"time": ("time", self.t, {"units": "s", "long_name": "time"})} if saved else {}
         ds = xr.Dataset(
-            _state_variables(self.system, self.x, ("time", "member")) | final
+            trajectory | final
             | self.summaries
             | {
                 "status": xr.Variable(("member",), self.status,
@@ -153,9 +156,8 @@ class EnsembleResult:
                                        + ", ".join(f"{s.value}={s.name}" for s in Status)}),
                 "n_events": xr.Variable(("member",), self.n_events, {"units": "1", "long_name": "located events"}),
             },
-            coords={"time": ("time", self.t, {"units": "s", "long_name": "time"}),
-                    "member": ("member", np.arange(len(self.status)), {"units": "1", "long_name": "member index"})}
-            | self.summary_coords,
+            coords=time | {"member": ("member", np.arange(len(self.status)),
+                                      {"units": "1", "long_name": "member index"})} | self.summary_coords,
         )
         ds.attrs |= _provenance(self.system, self.seed) | {"t_final": self.t_final}
         return ds
