@@ -165,7 +165,7 @@ class Last:
 class Spectrum:
     """DFT amplitudes of ``variable`` less its window mean at the angular ``frequencies`` [rad/s],
     over [start, end] [s] sampled every ``every`` steps: ``<name>_amplitude`` (member, frequency) in
-    the variable's unit (2 |X| / N: a sinusoid's amplitude at its frequency) and
+    the variable's unit (``2 |X| / N``: a sinusoid's amplitude at its frequency) and
     ``<name>_dominant_frequency`` [rad/s], the frequency of the largest."""
 
     variable: str
