@@ -167,15 +167,27 @@ def w1_c_input(members: int, steps: int, path: Path) -> dict:
     return {"path": str(path)}
 
 
-def w1_c(binary: Path, members: int, steps: int, workers: int, work: Path) -> dict:
-    # the input is written by a child process: the parent stays small, and a forked process' peak
-    # memory counts what it had before exec
-    made = measure("W1:c_input", "quick", None, ["--members", str(members), "--steps", str(steps), "--path",
-                                                   str(work / "w1_in.bin")])
+def c_on_input(binary: Path, workload: str, size: str, workers: int, work: Path, extra: list[str] = (),
+               command: list[str] = ()) -> tuple[dict, np.ndarray | None]:
+    """Write the workload's input file (``child`` "<workload>:c_input") and run the C reference on it:
+    its result and output doubles (None, with the error, when the input could not be written).
+
+    The input is written by a child process: the parent stays small, and a forked process' peak
+    memory counts what it had before exec."""
+    stem = work / workload.lower()
+    made = measure(f"{workload}:c_input", size, None, [*extra, "--path", f"{stem}_in.bin"])
     if "error" in made:
-        return made
-    result = run_c(binary, ["w1", str(work / "w1_in.bin"), str(work / "w1_out.bin")], workers)
-    result["output"] = np.fromfile(work / "w1_out.bin").tolist()
+        return made, None
+    result = run_c(binary, [*command, f"{stem}_in.bin", f"{stem}_out.bin"], workers)
+    return result, np.fromfile(f"{stem}_out.bin")
+
+
+def w1_c(binary: Path, members: int, steps: int, workers: int, work: Path) -> dict:
+    result, out = c_on_input(binary, "W1", "quick", workers, work, ["--members", str(members), "--steps", str(steps)],
+                             ["w1"])
+    if out is None:
+        return result
+    result["output"] = out.tolist()
     result["steps"] = members * steps
     return result
 
@@ -318,12 +330,11 @@ def w3_c_input(size: str, path: Path) -> dict:
 
 
 def w3_c(binary: Path, size: str, workers: int, work: Path) -> dict:
-    made = measure("W3:c_input", size, None, ["--path", str(work / "w3_in.bin")])
-    if "error" in made:
-        return made
-    result = run_c(binary, [str(work / "w3_in.bin"), str(work / "w3_out.bin")], workers)
+    result, out = c_on_input(binary, "W3", size, workers, work)
+    if out is None:
+        return result
     # per case and member: R uncontrolled, R controlled, effort, pushes, decisions, steps (2), status (2)
-    out = np.fromfile(work / "w3_out.bin").reshape(-1, 9)
+    out = out.reshape(-1, 9)
     result["output"] = out[:, :2].ravel().tolist()
     result["steps"] = int(out[:, 5:7].sum())
     bad = int(np.sum(out[:, 7:9] != 0))
@@ -398,11 +409,10 @@ def w5_c_input(members: int, duration: float, path: Path) -> dict:
 
 
 def w5_c(binary: Path, size: str, workers: int, work: Path) -> dict:
-    made = measure("W5:c_input", size, None, ["--path", str(work / "w5_in.bin")])
-    if "error" in made:
-        return made
-    result = run_c(binary, [str(work / "w5_in.bin"), str(work / "w5_out.bin")], workers)
-    out = np.fromfile(work / "w5_out.bin").reshape(-1, 14)  # peak-to-peak, final state (10), mode, events, status
+    result, out = c_on_input(binary, "W5", size, workers, work)
+    if out is None:
+        return result
+    out = out.reshape(-1, 14)  # peak-to-peak, final state (10), mode, events, status
     result["output"] = out[:, 0].tolist()
     result["steps"] = out.shape[0] * int(round(SIZES[size]["W5"]["duration"] / 1e-3))
     bad = int(np.sum(out[:, 13] != 0))

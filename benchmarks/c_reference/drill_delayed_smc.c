@@ -42,6 +42,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "binary_io.h"
+
 #define NX 10             /* top speed, twist, bit speed, seven controller integrals */
 #define NG 3              /* break-away, stop, switch */
 #define MAX_WINDOWS 4
@@ -391,18 +393,6 @@ static int integrate(Work *w, double *x, int *mode_io, long n_steps, long save_e
   return status;
 }
 
-static double *read_doubles(const char *path, size_t *count) {
-  FILE *f = fopen(path, "rb");
-  if (!f) return NULL;
-  fseek(f, 0, SEEK_END);
-  long bytes = ftell(f);
-  fseek(f, 0, SEEK_SET);
-  double *data = malloc(bytes > 0 ? bytes : 1);
-  *count = fread(data, sizeof(double), bytes / sizeof(double), f);
-  fclose(f);
-  return data;
-}
-
 int main(int argc, char **argv) {
   if (argc != 3) {
     fprintf(stderr, "usage: %s INPUT OUTPUT\n", argv[0]);
@@ -453,12 +443,10 @@ int main(int argc, char **argv) {
     free(w->ring_x), free(w->ring_f), free(w);
   }
   double seconds = omp_get_wtime() - start;
-  FILE *f = fopen(argv[2], "wb");
-  if (!f || fwrite(out, sizeof(double), (size_t)members * OUT_FIELDS, f) != (size_t)members * OUT_FIELDS) {
+  if (write_doubles(argv[2], out, (size_t)members * OUT_FIELDS)) {
     fprintf(stderr, "cannot write %s\n", argv[2]);
     return 2;
   }
-  fclose(f);
   printf("seconds %.6f\n", seconds);
   return 0;
 }

@@ -24,6 +24,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "binary_io.h"
+
 #define BLOCK 16
 #define MAXR 64
 
@@ -166,26 +168,6 @@ static double w2(int grid, int periods, int per_period, double *out) {
     }
   }
   return omp_get_wtime() - start;
-}
-
-static double *read_doubles(const char *path, size_t *count) {
-  FILE *f = fopen(path, "rb");
-  if (!f) return NULL;
-  fseek(f, 0, SEEK_END);
-  long bytes = ftell(f);
-  fseek(f, 0, SEEK_SET);
-  double *data = malloc(bytes);
-  *count = fread(data, sizeof(double), bytes / sizeof(double), f);
-  fclose(f);
-  return data;
-}
-
-static int write_doubles(const char *path, const double *data, size_t count) {
-  FILE *f = fopen(path, "wb");
-  if (!f) return 1;
-  size_t written = fwrite(data, sizeof(double), count, f);
-  fclose(f);
-  return written != count;
 }
 
 int main(int argc, char **argv) {

@@ -41,6 +41,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "binary_io.h"
+
 #define LANES 16
 #define RENORMALISE_EVERY 512
 #define OUT_FIELDS 9
@@ -386,18 +388,6 @@ static void run_group(const Case *cs, int64_t lo, int64_t hi, double gamma) {
     }
   }
   free(L.c), free(L.s), free(L.c_p), free(L.s_p);
-}
-
-static double *read_doubles(const char *path, size_t *count) {
-  FILE *f = fopen(path, "rb");
-  if (!f) return NULL;
-  fseek(f, 0, SEEK_END);
-  long bytes = ftell(f);
-  fseek(f, 0, SEEK_SET);
-  double *data = malloc(bytes);
-  *count = fread(data, sizeof(double), bytes / sizeof(double), f);
-  fclose(f);
-  return data;
 }
 
 int main(int argc, char **argv) {

@@ -342,9 +342,8 @@ def plan(system: System, reducers, t0: float, h: float, n_steps: int) -> Plan:
     if len(custom) > 1:
         raise ConfigError("reducers", f"{len(custom)} Custom reducers", "at most one Custom reducer")
     for r in reducers:
-        if not isinstance(r, (Window, Last, Spectrum, EventCounts, ModeTimes, Custom)):
-            raise ConfigError("reducers", type(r).__name__,
-                              "Window, Last, Spectrum, EventCounts, ModeTimes or Custom (rigdyn.integrate.reducers)")
+        if not isinstance(r, Reducer):
+            raise ConfigError("reducers", type(r).__name__, ", ".join(__all__) + " (rigdyn.integrate.reducers)")
         row, w = r.row(system, grid)
         if isinstance(r, Custom):
             spans.append((0, r.size))

@@ -41,6 +41,21 @@ THESIS_FREQUENCY_HZ = 0.545  # Fig. 4.3: dominant bit-speed frequency, the targe
 EVENT_ERROR_STEPS = 1000  # steps of a period over which the integrator's per-step error can add up (bound)
 SUPERSTABLE = 1e-6  # [1] the nontrivial multiplier of an orbit with a stick phase is 0 up to the monodromy's error
 SIDES = ("below", "above")
+# what settled_simulation() and branch_at() give, compared field by field: key, unit, long name
+SIMULATED_FIELDS = (
+    ("period", "s", "mean stop-to-stop period"),
+    ("period_spread", "s", "spread (max - min) of the recorded stop-to-stop periods"),
+    ("stick_duration", "s", "duration of the last complete stick phase"),
+    ("bit_speed_min", "rad/s", "smallest sampled bit speed over the last period"),
+    ("bit_speed_max", "rad/s", "largest sampled bit speed over the last period"),
+    ("stops", "1", "stick phases in the record"),
+)
+BRANCH_FIELDS = (
+    ("period", "s", "period"),
+    ("stick_duration", "s", "stick duration"),
+    ("bit_speed_min", "rad/s", "smallest bit speed"),
+    ("bit_speed_max", "rad/s", "largest bit speed"),
+)
 
 
 class ContinuationSettings(Config):
@@ -192,30 +207,16 @@ def comparison_dataset(config: DrillContinuationConfig, branch: StickSlipBranch)
     on_branch = [branch_at(config, branch, v) for v in speeds]
     simulated = [settled_simulation(config.params(v), sim) for v in speeds]
     d = ("simulation",)
-    ds = xr.Dataset({
-        "sim_period": _var(d, [s["period"] for s in simulated], "s", "simulation: mean stop-to-stop period"),
-        "sim_period_spread": _var(d, [s["period_spread"] for s in simulated], "s",
-                                  "simulation: spread (max - min) of the recorded stop-to-stop periods"),
-        "sim_stick_duration": _var(d, [s["stick_duration"] for s in simulated], "s",
-                                   "simulation: duration of the last complete stick phase"),
-        "sim_bit_speed_min": _var(d, [s["bit_speed_min"] for s in simulated], "rad/s",
-                                  "simulation: smallest sampled bit speed over the last period"),
-        "sim_bit_speed_max": _var(d, [s["bit_speed_max"] for s in simulated], "rad/s",
-                                  "simulation: largest sampled bit speed over the last period"),
-        "sim_stops": _var(d, [s["stops"] for s in simulated], "1", "simulation: stick phases in the record"),
-        "branch_period_at_sim": _var(d, [b["period"] for b in on_branch], "s", "branch: period at that top speed"),
-        "branch_stick_duration_at_sim": _var(d, [b["stick_duration"] for b in on_branch], "s",
-                                             "branch: stick duration at that top speed"),
-        "branch_bit_speed_min_at_sim": _var(d, [b["bit_speed_min"] for b in on_branch], "rad/s",
-                                            "branch: smallest bit speed at that top speed"),
-        "branch_bit_speed_max_at_sim": _var(d, [b["bit_speed_max"] for b in on_branch], "rad/s",
-                                            "branch: largest bit speed at that top speed"),
-        "branch_at_sim_converged": _var(d, [b["converged"] for b in on_branch], "1",
-                                        "1: Newton's method from the nearest branch point converged there"),
-        "branch_at_sim_from": _var(d, [b["from"] for b in on_branch], "rad/s",
-                                   "the nearest branch point of the two the guess interpolates between"),
-    }, coords={"simulation_top_speed": ("simulation", np.array(speeds),
-                                        {"units": "rad/s", "long_name": "top speed of the settled simulation"})})
+    fields = {f"sim_{key}": _var(d, [s[key] for s in simulated], unit, f"simulation: {text}")
+              for key, unit, text in SIMULATED_FIELDS}
+    fields |= {f"branch_{key}_at_sim": _var(d, [b[key] for b in on_branch], unit, f"branch: {text} at that top speed")
+               for key, unit, text in BRANCH_FIELDS}
+    fields["branch_at_sim_converged"] = _var(d, [b["converged"] for b in on_branch], "1",
+                                             "1: Newton's method from the nearest branch point converged there")
+    fields["branch_at_sim_from"] = _var(d, [b["from"] for b in on_branch], "rad/s",
+                                        "the nearest branch point of the two the guess interpolates between")
+    ds = xr.Dataset(fields, coords={"simulation_top_speed": (
+        "simulation", np.array(speeds), {"units": "rad/s", "long_name": "top speed of the settled simulation"})})
     v_g, delta = branch.stick_vanishes_at, sim.vanishing_offset_rad_s
     checks = [stops_after_breakaway(config.params(v), sim) if math.isfinite(v) else (0, 0)
               for v in (v_g - delta, v_g + delta)]
