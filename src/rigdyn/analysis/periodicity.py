@@ -98,12 +98,14 @@ def classify_period(
         if not (isinstance(j, (int, np.integer)) and -x.shape[1] <= j < x.shape[1]):
             raise ConfigError("angles", list(angles), f"indices of components 0..{x.shape[1] - 1}")
         is_angle[j] = True
-    scale = np.where(is_angle, np.pi, np.abs(x))
+    tolerance = atol + rtol * np.where(is_angle, np.pi, np.abs(x))
+    wrap = is_angle.any()
     residuals = []
-    for n in range(1, max_period + 1):
-        difference = x[n:] - x[:-n]
-        difference[:, is_angle] = (difference[:, is_angle] + np.pi) % (2 * np.pi) - np.pi
-        residuals.append(float(np.max(np.abs(difference) / (atol + rtol * scale[:-n]))))
+    for n in range(1, max_period + 1):  # (sweeps classify thousands of times: no work without angles)
+        difference = np.abs(x[n:] - x[:-n])
+        if wrap:
+            difference[:, is_angle] = np.abs(((x[n:, is_angle] - x[:-n, is_angle]) + np.pi) % (2 * np.pi) - np.pi)
+        residuals.append(float(np.max(difference / tolerance[:-n])))
     fitting = [n for n, r in enumerate(residuals, start=1) if r <= 1]
     period = fitting[0] if fitting else UNCLASSIFIED
     residual = residuals[period - 1] if fitting else min(residuals)

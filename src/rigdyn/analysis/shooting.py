@@ -196,7 +196,8 @@ def augmented(t, y, p, xd, z, nu, scale):
     dy = np.empty_like(y)
     f = np.empty(n)
     field(t, x, p, xd, z, nu, f)
-    dy[:n] = f
+    for i in range(n):  # loops, not array assignments: those compile numba's shape check and its message
+        dy[i] = f[i]
     jac = np.empty((n, n))
     fp, fm = np.empty(n), np.empty(n)
     for j in range(n):
@@ -209,7 +210,9 @@ def augmented(t, y, p, xd, z, nu, scale):
         x[j] = xj
         for i in range(n):
             jac[i, j] = (fp[i] - fm[i]) / (2.0 * h)
-    dy[n:] = (jac @ y[n:].reshape((n, n))).ravel()
+    product = (jac @ y[n:].reshape((n, n))).ravel()
+    for i in range(n * n):
+        dy[n + i] = product[i]
     return dy
 """
 

@@ -239,7 +239,8 @@ def lags(t, x, z, p, out):
 @counted
 def history(t, t0, x0, p, out):
     plant_history(t, t0, x0, p, out)
-    out[n_p:] = x0[n_p:]
+    for i in range(n_p, out.shape[0]):  # a loop: an array assignment compiles a shape check and its message
+        out[i] = x0[i]
 """
 
 MODE_SOURCE = """

@@ -9,6 +9,8 @@ The mixer is splitmix64 (Steele, Lea & Flood 2014), which passes BigCrush as a h
 
 from __future__ import annotations
 
+import functools
+
 import numba
 import numpy as np
 
@@ -38,6 +40,7 @@ def _uniforms(keys, stream, counter, out):
         out[i] = uniform(keys[i], stream, counter)
 
 
+@functools.lru_cache(maxsize=4096)  # a SeedSequence costs tens of microseconds; solve() asks at every call
 def seed_key(seed: int) -> np.uint64:
     """The 64-bit key of a master seed (via numpy's SeedSequence, so any int seed works)."""
     return np.random.SeedSequence(seed).generate_state(1, np.uint64)[0]

@@ -310,6 +310,8 @@ class System:
         """Where each delay's constant lag lies in the parameter array the integrators run with:
         the named field's index, a slot after the parameters for a number (see :meth:`run_params`),
         or -1 for a lag from the ``lags`` kernel."""
+        if not self.delays:  # the common case, asked at every solve: no parameter array built
+            return ()
         slot = len(self.params.to_array())
         out = []
         for d in self.delays:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from rigdyn.core.random import member_keys
@@ -13,6 +15,21 @@ from rigdyn.integrate.solution import Solution
 BREAKING_POINT_ORDER = 6  # beyond this many lags a derivative jump is smoothed past the method's order
 
 
+
+
+_scratch = threading.local()
+
+
+def _event_log(max_events: int, nx: int) -> tuple[np.ndarray, ...]:
+    """The event log's buffers (times, guards, modes, states before and after), kept per thread
+    between calls: megabytes at the default max_events, allocated and freed at every call otherwise
+    (sweeps and continuations call solve thousands of times). The Solution gets copies."""
+    kept = getattr(_scratch, "event_log", None)
+    if kept is None or kept[0] != (max_events, nx):
+        kept = ((max_events, nx), np.empty(max_events), np.empty(max_events, np.int64),
+                np.empty(max_events, np.int64), np.empty((max_events, nx)), np.empty((max_events, nx)))
+        _scratch.event_log = kept
+    return kept[1:]
 
 
 def _positive(name: str, value: float) -> float:
@@ -91,8 +108,9 @@ def solve(
     p = system.run_params(system.params.to_array()[None, :])
     lags = lag_values(system, p)
     # the breaking points of this run's constant lags, where the solution's derivatives jump
-    breaks = [t0 + k * lag for lag in np.unique(lags) for k in range(1, BREAKING_POINT_ORDER + 1)]
-    stops = np.unique([s for s in [*breaks, *map(float, tstops)] if t0 < s < t1])
+    breaks = [t0 + k * lag for lag in np.unique(lags) for k in range(1, BREAKING_POINT_ORDER + 1)] if lags.size else []
+    stops = [s for s in [*breaks, *map(float, tstops)] if t0 < s < t1]
+    stops = np.unique(stops) if stops else np.empty(0)
     nz = len(system.discrete)
     z = np.zeros(nz) if z0 is None else np.array(z0, dtype=np.float64).ravel()
     if z.shape[0] != nz:
@@ -102,8 +120,7 @@ def solve(
     nx = system.n_states
     out_x = np.full((save.shape[0], nx), np.nan)
     out_mode = np.full(save.shape[0], -1, dtype=np.int64)
-    ev_t, ev_k, ev_m = np.empty(max_events), np.empty(max_events, np.int64), np.empty(max_events, np.int64)
-    ev_xb, ev_xa = np.empty((max_events, nx)), np.empty((max_events, nx))
+    ev_t, ev_k, ev_m, ev_xb, ev_xa = _event_log(int(max_events), nx)
     status, n_saved, n_ev, n_steps, n_rej, n_rhs, _ = compiled(system, "adaptive").solve(
         x, z, mode, p[0], key, t0, t1, rtol, atol, float(first_step),
         float(max_step), event_tol, save, stops, float(system.sample_period), history_span(system, lags),

@@ -34,6 +34,24 @@ of the system's discrete update. The history reaches ``max_lag`` back, also from
 
 from rigdyn.integrate.numerics import A, B, C, E, EVENT_WINDOW, INTERIOR, P, ROOT_ITERATIONS, dense
 
+
+@glue
+def copy(src, dst):
+    # a loop: an array assignment (x[:] = y) compiles numba's shape check and its error message,
+    # about 0.4 s of compile each
+    for i in range(dst.shape[0]):
+        dst[i] = src[i]
+
+
+@jit
+def move_rows(src, dst, start, n):
+    """dst[:n] = src[start:start + n] along the first axis of C-ordered arrays of any rank (the same
+    array too: rows move towards the front)."""
+    row = src.size // max(src.shape[0], 1)  # values per row
+    a, b = src.reshape(src.size), dst.reshape(dst.size)
+    for i in range(n * row):
+        b[i] = a[start * row + i]
+
 @glue
 def delayed(t, y, z, p, t0, x0, hist, n_hist, w):
     """Fill w[1] with delayed states at t from the step history (binary search)."""
@@ -119,14 +137,18 @@ def grow(hist, n_hist, t_now, max_lag):
         keep += 1
     if keep > n_hist // 4:
         m = n_hist - keep
-        ht[:m], hh[:m], hend[:m] = ht[keep:n_hist].copy(), hh[keep:n_hist].copy(), hend[keep:n_hist].copy()
-        hy[:m], hq[:m] = hy[keep:n_hist].copy(), hq[keep:n_hist].copy()
+        for a in (ht, hh, hend):
+            move_rows(a, a, keep, m)
+        move_rows(hy, hy, keep, m)
+        move_rows(hq, hq, keep, m)
         return hist, m
     cap = 2 * ht.shape[0]
     nht, nhh, nhe = np.empty(cap), np.empty(cap), np.empty(cap)
     nhy, nhq = np.empty((cap, hy.shape[1])), np.empty((cap, hq.shape[1], 4))
-    nht[:n_hist], nhh[:n_hist], nhe[:n_hist] = ht[:n_hist], hh[:n_hist], hend[:n_hist]
-    nhy[:n_hist], nhq[:n_hist] = hy[:n_hist], hq[:n_hist]
+    for a, b in ((ht, nht), (hh, nhh), (hend, nhe)):
+        move_rows(a, b, np.int64(0), n_hist)
+    move_rows(hy, nhy, np.int64(0), n_hist)
+    move_rows(hq, nhq, np.int64(0), n_hist)
     return (nht, nhh, nhe, nhy, nhq), n_hist
 
 @jit
@@ -138,7 +160,8 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
          np.zeros(nx))
     cap = 256 if n_delays > 0 else 1
     hist = (np.empty(cap), np.empty(cap), np.empty(cap), np.empty((cap, nx)), np.empty((cap, nx, 4)))
-    n_hist = 0
+    # counters passed to functions start as int64, not as literals (each literal compiles the callee once more)
+    n_hist = np.int64(0)
     K = np.empty((7, nx))
     Q = np.empty((nx, 4))
     y_new, ytmp, xs = np.empty(nx), np.empty(nx), np.empty(nx)
@@ -152,18 +175,18 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
     n_ev, n_steps, n_rej, n_rhs, i_save, i_stop = 0, 0, 0, 0, 0, 0
     status = Status.SUCCESS
     t = t0
-    k_sample = 0
+    k_sample = np.int64(0)
     if has_sample:
         delayed(t, x, z, p, t0, x0, hist, n_hist, w)
-        sample(0, t, x, w[1], z, p, key)
-        k_sample = 1
+        sample(k_sample, t, x, w[1], z, p, key)
+        k_sample += 1
     deriv(t, x, z, p, mode, t0, x0, hist, n_hist, w, K[0])
     n_rhs += 1
     if n_guards > 0:
         guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
-        armed[:] = g
+        copy(g, armed)
     while i_save < save_t.shape[0] and save_t[i_save] <= t:
-        out_x[i_save] = x
+        copy(x, out_x[i_save])
         out_mode[i_save] = mode
         i_save += 1
     while i_stop < tstops.shape[0] and tstops[i_stop] <= t:
@@ -235,7 +258,7 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
                 Q[i, c] = acc
         # events: check guards at interior points of the dense output, then locate the first;
         # a guard whose magnitude dips between checkpoints is probed at the parabola's vertex
-        first, t_event, post = -1, t_new, 0.0
+        first, t_event, post = np.int64(-1), t_new, 0.0  # int64, not a literal: jump is compiled once
         if n_guards > 0:
             for k in range(n_guards):
                 g_prev[k], g_back[k] = armed[k], np.nan
@@ -282,19 +305,19 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
             if n_hist == hist[0].shape[0]:
                 hist, n_hist = grow(hist, n_hist, t, max_lag)
             hist[0][n_hist], hist[1][n_hist], hist[2][n_hist] = t, h, t_end
-            hist[3][n_hist] = x
-            hist[4][n_hist] = Q
+            copy(x, hist[3][n_hist])
+            move_rows(Q, hist[4][n_hist], np.int64(0), nx)
             n_hist += 1
         while i_save < save_t.shape[0] and save_t[i_save] <= t_end:
             dense((save_t[i_save] - t) / h, h, x, Q, xs)
-            out_x[i_save] = xs
+            copy(xs, out_x[i_save])
             out_mode[i_save] = mode
             i_save += 1
         factor = 10.0 if err == 0.0 else min(10.0, max(0.2, 0.9 * err ** -0.2))
         if first < 0:
-            x[:] = y_new
+            copy(y_new, x)
             t = t_new
-            K[0] = K[6]
+            copy(K[6], K[0])
             if n_guards > 0:
                 guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
                 for k in range(n_guards):
@@ -324,15 +347,15 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
             continue
         # the event: state at the crossing from the dense output, then the jump
         dense((t_event - t) / h, h, x, Q, xs)
-        x[:] = xs
+        copy(xs, x)
         t = t_event
         guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
         if n_ev < ev_t.shape[0]:
             ev_t[n_ev], ev_k[n_ev] = t, first
-            ev_xb[n_ev] = x
+            copy(x, ev_xb[n_ev])
         mode = jump(first, t, x, w[0], z, p, mode)
         if n_ev < ev_t.shape[0]:
-            ev_xa[n_ev] = x
+            copy(x, ev_xa[n_ev])
             ev_m[n_ev] = mode
         n_ev += 1
         slot = n_ev % EVENT_WINDOW

@@ -366,7 +366,7 @@ def locate(k, ta, xa, fa, tb, xb, fb, lo, glo, ghi, z, p, mode, t0, h, x0, w, ne
 @lean
 def first_crossing(ta, x, tb, z, p, mode, t0, h, x0, w, newest):
     """The guard that crosses first in (ta, tb] in its direction, and when: (-1, tb) if none."""
-    first, t_first = -1, tb
+    first, t_first = np.int64(-1), tb
     for k in range(n_guards):
         if w.arm_t[k] >= tb or not crosses(k, w.g_b[k], w.armed[k]):
             continue
@@ -435,7 +435,8 @@ def integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_
     and custom updated; returns (status, events, mode)."""
     nx = n_states  # a constant: LLVM unrolls and vectorises the loops over the state
     size = w.ring_x.shape[0]
-    n_events = 0
+    # typed int64 from the start: a literal 0 would have numba compile take_event once for it too
+    n_events = np.int64(0)
     status = Status.SUCCESS
     # the ring row of step n (n % size) and the steps to the next save, counted rather than divided
     row, to_save = 0, 0
@@ -508,7 +509,7 @@ def integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_
                 status = Status.NON_FINITE
         row = row + 1 if row + 1 < size else 0
     if reducing:
-        reduce_event(-1, t_reached, mode, t0, h, table, acc)
+        reduce_event(np.int64(-1), t_reached, mode, t0, h, table, acc)  # (int64: see n_events)
     return status, n_events, mode
 
 
