@@ -43,6 +43,18 @@ def test_bouncing_ball_impacts_match_closed_form():
     assert sol.status == Status.SUCCESS
 
 
+def test_a_later_run_leaves_an_earlier_solution_as_it_was():
+    """solve keeps its event-log buffers between calls: a Solution must own its arrays."""
+    ball = bouncing_ball(BallParams(restitution=0.9))
+    first = solve(ball, [1.0, 0.0], (0.0, 3.0), rtol=1e-10, atol=1e-12)
+    kept = {name: getattr(first, name).copy() for name in ("event_t", "event_guard", "event_x_before",
+                                                           "event_x_after", "event_mode_after", "x")}
+    second = solve(ball, [2.0, 0.0], (0.0, 5.0), rtol=1e-10, atol=1e-12)
+    assert second.event_t.size > 0 and not np.array_equal(second.event_t[:3], first.event_t[:3])
+    for name, values in kept.items():
+        assert np.array_equal(getattr(first, name), values), name
+
+
 def test_zeno_ball_ends_with_event_cap_not_a_hang():
     sol = solve(bouncing_ball(), [1.0, 0.0], (0.0, 10.0), rtol=1e-10, atol=1e-12, max_event_rate=1e3)
     assert sol.status == Status.EVENT_CAP
