@@ -172,3 +172,27 @@ def test_fingerprints_are_the_same_in_every_process():
 
     text = codegen._fingerprint(listing)
     assert " at 0x" not in text and "{'arcp', 'nnan', 'nsz'}" in text
+
+
+SOLVE_ONCE = """
+from numba.core import event
+compiles = event.RecordingListener()
+event.register("numba:compile", compiles)
+from rigdyn.examples.driven_pendulum import driven_pendulum
+from rigdyn.integrate.solve import solve
+solve(driven_pendulum(), [0.1, 0.0], (0.0, 1.0))
+print(sum(1 for _, e in compiles.buffer
+          if e.is_start and getattr(e.data.get("dispatcher"), "__module__", "").startswith("rigdyn_kernels.adaptive")
+          and e.data["dispatcher"].py_func.__name__ == "solve"))
+"""
+
+
+def test_processes_starting_together_compile_an_integrator_once(tmp_path):
+    """Two processes that need the same generated integrator at once: one compiles it, the other
+    waits for the lock and loads the machine code (before the lock, both compiled it)."""
+    env = dict(os.environ, RIGDYN_KERNEL_DIR=str(tmp_path / "kernels"), NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    runs = [subprocess.Popen([sys.executable, "-c", SOLVE_ONCE], env=env, stdout=subprocess.PIPE, text=True)
+            for _ in range(2)]
+    counts = sorted(int(run.communicate()[0].split()[-1]) for run in runs)
+    assert all(run.returncode == 0 for run in runs)
+    assert counts == [0, 1]

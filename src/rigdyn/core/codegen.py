@@ -41,6 +41,11 @@ from typing import Any
 import numba
 import numpy as np
 
+try:
+    import fcntl
+except ImportError:  # Windows: processes may compile a module side by side
+    fcntl = None
+
 PACKAGE = "rigdyn_kernels"
 
 
@@ -488,6 +493,34 @@ def compile_module(name: str, source: str, kernels: dict[str, Any], constants: d
     return _load(f"{name}_{digest.hexdigest()[:20]}", text)
 
 
+_READY: set[int] = set()  # entry points compiled or loaded in this process through ready()
+
+
+def ready(fn: Any, args: tuple) -> Any:
+    """``fn``, a generated module's entry point, compiled (or loaded from numba's disk cache) for the
+    types of ``args``.
+
+    numba compiles at the first call and shares nothing between processes until its cache file is
+    written, so processes that start together (the workers of ``rigdyn reproduce``, Dask workers)
+    each compiled the same integrator at once: in a cold ``reproduce --quick`` two of them did so
+    for the two largest modules. The first compile in each process therefore runs under a lock on
+    ``<module>.lock`` beside the generated file: one process compiles, the others wait and then load
+    its machine code. Later calls cost a set lookup. A module compiled in memory (no file) is left
+    to numba.
+    """
+    if id(fn) in _READY:
+        return fn
+    module = sys.modules.get(getattr(fn, "__module__", ""))
+    path = getattr(module, "__file__", None)
+    if path is not None and fcntl is not None:
+        signature = tuple(numba.typeof(a) for a in args)
+        with open(f"{path}.lock", "a") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes, or the process dies
+            fn.compile(signature)
+    _READY.add(id(fn))
+    return fn
+
+
 def _load(stem: str, text: str) -> types.ModuleType:
     """Import ``rigdyn_kernels.<stem>``, writing it with ``text`` first if it is not on disk."""
     folder = kernel_dir() / PACKAGE
@@ -497,7 +530,14 @@ def _load(stem: str, text: str) -> types.ModuleType:
         (folder / "__init__.py").touch()
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
         tmp.write_text(text)
-        os.replace(tmp, path)  # atomic: concurrent processes see the whole file or none
+        try:  # atomic and exclusive: concurrent processes see the whole file or none, and a file
+            os.link(tmp, path)  # written first stays as it is (numba's cache keys on its time stamp)
+        except FileExistsError:
+            pass
+        except OSError:  # a file system without hard links
+            os.replace(tmp, path)
+        finally:
+            tmp.unlink(missing_ok=True)
     root = str(kernel_dir())
     if root not in sys.path:
         sys.path.append(root)

@@ -7,7 +7,8 @@ each Dataset from the pool as it is done (:meth:`RunAhead.in_turn`), writes it, 
 and plots itself, exactly as for a scenario it runs itself.
 The CPU budget stays ``--workers``: P processes of ``workers // P`` threads each. Results do not
 depend on threads or processes (see :mod:`rigdyn.execute`), so the files are the same. The generated
-integrator files and numba's cache are shared through the disk (:mod:`rigdyn.core.codegen`).
+integrator files and numba's cache are shared through the disk (:mod:`rigdyn.core.codegen`), and two
+workers that need one integrator at once compile it once (:func:`rigdyn.core.codegen.ready`).
 
 Only scenarios that have not run since rigdyn's code or numba changed run ahead: with a warm cache,
 starting the workers and loading each compiled integrator in each of them costs more than they save

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from rigdyn.core.codegen import ready
 from rigdyn.core.random import member_keys
 from rigdyn.core.system import System
 from rigdyn.errors import ConfigError, Status
@@ -132,9 +133,10 @@ def simulate_ensemble(
     numba.set_num_threads(workers or previous)
     try:
         keys = member_keys(seed, n if member_index is None else np.asarray(member_index, dtype=np.int64))
-        run(X, Z, M, run_P, keys, t0, dt, n_steps, int(save_every), sample_every,
-            history_span(system, lags), float(max_event_rate), int(chunk_size), out_x, out_mode, status, n_events,
-            reducing.table, reducing.frequencies, acc, custom)
+        args = (X, Z, M, run_P, keys, t0, dt, n_steps, int(save_every), sample_every, history_span(system, lags),
+                float(max_event_rate), int(chunk_size), out_x, out_mode, status, n_events, reducing.table,
+                reducing.frequencies, acc, custom)
+        ready(run, args)(*args)
     finally:
         numba.set_num_threads(previous)
     summaries, summary_coords = reducing.finish(system, acc, custom)

@@ -6,6 +6,7 @@ import threading
 
 import numpy as np
 
+from rigdyn.core.codegen import ready
 from rigdyn.core.random import member_keys
 from rigdyn.core.system import System
 from rigdyn.errors import ConfigError, Status
@@ -121,10 +122,10 @@ def solve(
     out_x = np.full((save.shape[0], nx), np.nan)
     out_mode = np.full(save.shape[0], -1, dtype=np.int64)
     ev_t, ev_k, ev_m, ev_xb, ev_xa = _event_log(int(max_events), nx)
-    status, n_saved, n_ev, n_steps, n_rej, n_rhs, _ = compiled(system, "adaptive").solve(
-        x, z, mode, p[0], key, t0, t1, rtol, atol, float(first_step),
-        float(max_step), event_tol, save, stops, float(system.sample_period), history_span(system, lags),
-        int(max_steps), float(max_event_rate), out_x, out_mode, ev_t, ev_k, ev_xb, ev_xa, ev_m)
+    args = (x, z, mode, p[0], key, t0, t1, rtol, atol, float(first_step), float(max_step), event_tol, save, stops,
+            float(system.sample_period), history_span(system, lags), int(max_steps), float(max_event_rate), out_x,
+            out_mode, ev_t, ev_k, ev_xb, ev_xa, ev_m)
+    status, n_saved, n_ev, n_steps, n_rej, n_rhs, _ = ready(compiled(system, "adaptive").solve, args)(*args)
     n_log = min(n_ev, max_events)
     return Solution(
         system=system, t=save[:n_saved], x=out_x[:n_saved], mode=out_mode[:n_saved],
