@@ -515,7 +515,10 @@ def ready(fn: Any, args: tuple) -> Any:
     if path is not None and fcntl is not None:
         signature = tuple(numba.typeof(a) for a in args)
         with open(f"{path}.lock", "a") as lock:
-            fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes, or the process dies
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes, or the process dies
+            except OSError:  # a file system without locks: compile side by side, as numba would
+                pass
             fn.compile(signature)
     _READY.add(id(fn))
     return fn
