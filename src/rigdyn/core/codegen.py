@@ -504,7 +504,7 @@ def ready(fn: Any, args: tuple) -> Any:
     written, so processes that start together (the workers of ``rigdyn reproduce``, Dask workers)
     each compiled the same integrator at once: in a cold ``reproduce --quick`` two of them did so
     for the two largest modules. The first compile in each process therefore runs under a lock on
-    ``<module>.lock`` beside the generated file: one process compiles, the others wait and then load
+    ``<module>.py.lock`` beside the generated file: one process compiles, the others wait and then load
     its machine code. Later calls cost a set lookup. A module compiled in memory (no file) is left
     to numba.
     """
