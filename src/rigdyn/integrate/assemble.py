@@ -53,6 +53,14 @@ from rigdyn.integrate.reducers import no_reducer
 LEAN = """\
 lean = numba.njit(cache="__file__" in globals(), nogil=True, error_model="numpy", _nrt=False)
 glue = numba.njit(nogil=True, error_model="numpy", _nrt=False, forceinline=True)
+
+
+@glue
+def copy(src, dst):
+    # a loop: an array assignment (x[:] = y) may allocate a temporary, which code without reference
+    # counting cannot, and compiles numba's shape check and its message (about 0.4 s at each site)
+    for i in range(dst.shape[0]):
+        dst[i] = src[i]
 """
 
 

@@ -109,7 +109,7 @@ def solve(
     p = system.run_params(system.params.to_array()[None, :])
     lags = lag_values(system, p)
     # the breaking points of this run's constant lags, where the solution's derivatives jump
-    breaks = [t0 + k * lag for lag in np.unique(lags) for k in range(1, BREAKING_POINT_ORDER + 1)] if lags.size else []
+    breaks = [t0 + k * lag for lag in np.unique(lags) for k in range(1, BREAKING_POINT_ORDER + 1)]
     stops = [s for s in [*breaks, *map(float, tstops)] if t0 < s < t1]
     stops = np.unique(stops) if stops else np.empty(0)
     nz = len(system.discrete)

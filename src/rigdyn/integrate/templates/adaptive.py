@@ -30,17 +30,10 @@ of the system's discrete update. The history reaches ``max_lag`` back, also from
 # terminal, n_guards, n_delays, n_inputs, delay_states, has_sample); rigdyn.core.codegen binds
 # the decorators jit, inline and parallel and compiles the file once per system structure. The
 # per-stage helpers are @glue (assemble.LEAN): inlined by LLVM, so a stage passes no arrays in a call.
+# assemble.LEAN also gives copy(src, dst), the loop that stands for array assignments.
 # ruff: noqa: F821
 
 from rigdyn.integrate.numerics import A, B, C, E, EVENT_WINDOW, INTERIOR, P, ROOT_ITERATIONS, dense
-
-
-@glue
-def copy(src, dst):
-    # a loop: an array assignment (x[:] = y) compiles numba's shape check and its error message,
-    # about 0.4 s of compile each
-    for i in range(dst.shape[0]):
-        dst[i] = src[i]
 
 
 @jit
@@ -306,7 +299,9 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
                 hist, n_hist = grow(hist, n_hist, t, max_lag)
             hist[0][n_hist], hist[1][n_hist], hist[2][n_hist] = t, h, t_end
             copy(x, hist[3][n_hist])
-            move_rows(Q, hist[4][n_hist], np.int64(0), nx)
+            for i in range(nx):
+                for c in range(4):
+                    hist[4][n_hist, i, c] = Q[i, c]
             n_hist += 1
         while i_save < save_t.shape[0] and save_t[i_save] <= t_end:
             dense((save_t[i_save] - t) / h, h, x, Q, xs)

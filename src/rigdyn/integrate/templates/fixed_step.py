@@ -38,7 +38,7 @@ events or time in modes; the trajectory is stored only when ``save_every`` > 0.
 # guard_conditions, jump, lags), the system's kernels (inputs, sample, history), constants
 # (n_states, directions, terminal, n_guards, n_delays, n_inputs, delay_states, has_sample,
 # shared_lag_index, rhs_reads_delays, inputs_read_state, inputs_read_delays) and the decorators
-# lean and glue; the Custom reducer's kernel custom_reducer;
+# lean and glue with copy(src, dst); the Custom reducer's kernel custom_reducer;
 # rigdyn.core.codegen binds the decorators jit, inline and parallel and compiles the file once per
 # system structure.
 #
@@ -76,14 +76,6 @@ def new_work(nx, size):
                 np.zeros((size, nx)), np.zeros((size, nx)), np.empty((4, nx)), np.empty(nx), np.empty(nx),
                 np.empty(nx), np.empty(nx), np.empty(ng), np.empty(ng), np.full(ng, np.nan),
                 np.full(ng, -np.inf), np.full(EVENT_WINDOW, -np.inf))
-
-
-@glue
-def copy(src, dst):
-    # a loop: slice assignment may allocate a temporary, which functions without reference
-    # counting cannot
-    for i in range(dst.shape[0]):
-        dst[i] = src[i]
 
 
 @glue
