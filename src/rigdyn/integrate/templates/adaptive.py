@@ -50,25 +50,32 @@ def delayed(t, y, z, p, t0, x0, hist, n_hist, w):
     """Fill w[1] with delayed states at t from the step history (binary search)."""
     if n_delays == 0:
         return
-    xd, lagbuf, hbuf, tmp = w[1], w[2], w[3], w[4]
+    xd, lagbuf, hbuf = w[1], w[2], w[3]
     ht, hh, hend, hy, hq = hist
     lags(t, y, z, p, lagbuf)
-    for i in range(n_delays):
+    # the delays sharing a lag share its search and history; the trip count is read from an array,
+    # not the constant n_delays, so that LLVM does not unroll the search at every inlined call site
+    s_done, lo = np.nan, np.int64(0)
+    for i in range(lagbuf.shape[0]):
         s = t - lagbuf[i]
         j = delay_states[i]
         if s <= t0 or n_hist == 0:
-            history(s, t0, x0, p, hbuf)
+            if s != s_done:
+                history(s, t0, x0, p, hbuf)
+                s_done = s
             xd[i] = hbuf[j]
             continue
-        lo, hi = 0, n_hist - 1
-        if s < ht[0]:
-            lo = hi = 0
-        while lo < hi:  # last step starting at or before s
-            mid = (lo + hi + 1) // 2
-            if ht[mid] <= s:
-                lo = mid
-            else:
-                hi = mid - 1
+        if s != s_done:
+            lo, hi = np.int64(0), n_hist - 1
+            if s < ht[0]:
+                hi = lo
+            while lo < hi:  # last step starting at or before s
+                mid = (lo + hi + 1) // 2
+                if ht[mid] <= s:
+                    lo = mid
+                else:
+                    hi = mid - 1
+            s_done = s
         th = (s - ht[lo]) / hh[lo]
         q = hq[lo]
         xd[i] = hy[lo, j] + hh[lo] * th * (q[j, 0] + th * (q[j, 1] + th * (q[j, 2] + th * q[j, 3])))
