@@ -378,9 +378,7 @@ def _run_one(
 ) -> dict[str, Any]:
     """Run one scenario (or take its Dataset from ``ahead``) and write its files; any exception makes it a
     failed entry."""
-    from matplotlib import pyplot as plt
-
-    from rigdyn.execute import run_scenario
+    from rigdyn.execute import figure_png, run_scenario
     from rigdyn.report import scenario_entry
     from rigdyn.scenarios.base import Quantity, check_dataset, setup_changes
 
@@ -388,9 +386,8 @@ def _run_one(
     for path in files.values():  # outputs of an earlier run must not pass for this one's
         path.unlink(missing_ok=True)
     done = ahead.take(scenario.id) if ahead is not None else None
-    ran = 0.0 if done is None else done[1]  # its run time in a worker
+    ran, png = (0.0, None) if done is None else done[1:]  # its run time and figure from a worker
     start = time.perf_counter()
-    figure = None
     config = changed = None
     try:
         config = configure()
@@ -407,16 +404,12 @@ def _run_one(
         wrong = [name for name, q in quantities.items() if not isinstance(q, Quantity)]
         if wrong:
             raise TypeError(f"metrics must be Quantity objects; not so for {', '.join(wrong)}")
-        figure = scenario.plot(ds)
-        figure.savefig(files[".png"], dpi=120)
+        files[".png"].write_bytes(png if png is not None else figure_png(scenario, ds))
     except Exception as error:
         files[".traceback.txt"].write_text(traceback.format_exc(), encoding="utf-8")
         message = f"{type(error).__name__}: {error}"
         return scenario_entry(scenario.title, ran + time.perf_counter() - start, error=message, config=config,
                               changed=changed or ())
-    finally:
-        if figure is not None:
-            plt.close(figure)  # figures made through pyplot stay alive until closed
     entry = scenario_entry(scenario.title, ran + time.perf_counter() - start, quantities, config=config,
                            changed=changed)
     notices = config.notices()

@@ -11,7 +11,7 @@ The results are bitwise the same for any chunking, thread count or executor. Sce
     from rigdyn.execute import Axis, parameter_map_job, map_dataset, plot_map
 """
 
-from rigdyn.execute.context import Execution, ExecutorChoice, check_out_folder, run_scenario
+from rigdyn.execute.context import Execution, ExecutorChoice, check_out_folder, figure_png, run_scenario
 from rigdyn.execute.job import Job, compute_chunk, simulate_members, task_threads
 from rigdyn.execute.local import LocalExecutor
 from rigdyn.execute.parameter_map import Axis, ParameterMapConfig, map_dataset, parameter_map_job, plot_map
@@ -20,8 +20,8 @@ from rigdyn.execute.store import ChunkStore
 
 __all__ = [
     "Axis", "ChunkDone", "ChunkStore", "DaskExecutor", "Execution", "Executor", "ExecutorChoice", "Job",
-    "JobResult", "LocalExecutor", "ParameterMapConfig", "check_out_folder", "compute_chunk", "map_dataset",
-    "parameter_map_job", "plot_map", "run_job", "run_scenario", "simulate_members", "task_threads",
+    "JobResult", "LocalExecutor", "ParameterMapConfig", "check_out_folder", "compute_chunk", "figure_png",
+    "map_dataset", "parameter_map_job", "plot_map", "run_job", "run_scenario", "simulate_members", "task_threads",
 ]
 
 

@@ -34,7 +34,7 @@ from rigdyn.execute.local import LocalExecutor
 from rigdyn.execute.runner import Executor, JobResult, run_job
 from rigdyn.execute.store import verify_folder
 
-__all__ = ["Execution", "ExecutorChoice", "check_out_folder", "run_scenario"]
+__all__ = ["Execution", "ExecutorChoice", "check_out_folder", "figure_png", "run_scenario"]
 
 MARKER = "scenario.json"
 
@@ -152,6 +152,21 @@ def run_scenario(scenario: Any, config: pydantic.BaseModel, *, workers: int,
     if execution is not None and _accepts_execution(scenario.run):
         return scenario.run(config, workers=workers, execution=execution.for_scenario(scenario.id, config))
     return scenario.run(config, workers=workers)
+
+
+def figure_png(scenario: Any, ds: Any) -> bytes:
+    """The scenario's figure of ``ds``, as ``<out>/<id>.png`` holds it (PNG, 120 dpi)."""
+    import io
+
+    from matplotlib import pyplot as plt
+
+    figure = scenario.plot(ds)
+    try:
+        buffer = io.BytesIO()
+        figure.savefig(buffer, format="png", dpi=120)
+        return buffer.getvalue()
+    finally:
+        plt.close(figure)  # figures made through pyplot stay alive until closed
 
 
 def _accepts_execution(function: Callable[..., Any]) -> bool:
