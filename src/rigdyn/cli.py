@@ -291,9 +291,9 @@ def _run_scenarios(
 
     The entries of an earlier run of the same sizes in ``out`` stay in the summary and the report beside
     the ones run now, so that reproducing one scenario into a full output folder replaces that one alone.
-    With a local executor, scenarios that have not run since the code changed run ahead in worker
-    processes (:mod:`rigdyn.execute.ahead`): a cold kernel cache then compiles on every core, and they
-    are taken, and their lines printed, as they are done.
+    With a local executor, the scenarios run ahead in worker processes beside the command
+    (:mod:`rigdyn.execute.ahead`), so that every core runs or compiles one, and they are taken, and
+    their lines printed, as they are done.
     """
     import matplotlib
 
@@ -309,8 +309,6 @@ def _run_scenarios(
         for scenario, configure in bar:
             bar.set_postfix_str(scenario.id)
             entries[scenario.id] = ran[scenario.id] = _run_one(scenario, configure, out, workers, execution, ahead)
-            if ran[scenario.id]["status"] == "ok":
-                ahead.record(scenario)
             # the command's order, whichever scenario was done first
             entries = {**{k: v for k, v in entries.items() if k not in ran},
                        **{s.id: ran[s.id] for s, _ in jobs if s.id in ran}}

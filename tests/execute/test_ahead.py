@@ -1,4 +1,4 @@
-"""Scenarios run ahead in worker processes: the same Datasets and figures, once per code, longest first."""
+"""Scenarios run ahead in worker processes and the command: the same Datasets and figures, longest first."""
 
 import json
 
@@ -35,7 +35,7 @@ def test_recorded_seconds_replace_those_of_the_run_alone(tmp_path):
 
 
 @pytest.mark.skipif(usable_cpus() < 2, reason="nothing runs side by side on one CPU")
-def test_scenarios_run_ahead_give_the_same_datasets_once_per_code(tmp_path, monkeypatch):
+def test_scenarios_run_ahead_give_the_same_datasets_and_figures(tmp_path, monkeypatch):
     monkeypatch.setenv("RIGDYN_KERNEL_DIR", str(tmp_path / "kernels"))
     jobs = [(registry.get(id_), registry.get(id_).quick_config()) for id_ in ("fig6.11", "fig6.12", "fig6.13")]
     own = (type("Own", (), {"id": "own"})(), None)  # not rigdyn's: the command runs it
@@ -51,9 +51,8 @@ def test_scenarios_run_ahead_give_the_same_datasets_once_per_code(tmp_path, monk
             xr.testing.assert_identical(ds.drop_attrs(), expected.drop_attrs())
             assert seconds > 0
             assert png == figure_png(scenario, expected)  # the figure the command would draw
-            pool.record(scenario)
         assert pool.take("fig6.11") is None  # taken already: the command runs it itself
-    with RunAhead(jobs, workers=2, out=tmp_path / "out", quick=True) as again:
-        assert again.processes == 0  # both ran since the code last changed
-    with RunAhead(jobs, workers=2, out=tmp_path / "out", quick=False) as full:
-        assert full.processes == 1  # the full sizes have not run
+    with RunAhead(jobs[:1], workers=2, out=tmp_path / "out", quick=True) as single:
+        assert single.processes == 0  # one scenario: nothing to run beside it
+    with RunAhead(jobs, workers=1, out=tmp_path / "out", quick=True) as one_cpu:
+        assert one_cpu.processes == 0

@@ -15,24 +15,20 @@ at once compile it once (:func:`rigdyn.core.codegen.ready`). Scenarios are taken
 the run times recorded in ``rigdyn/data/scenario_seconds.json`` (:func:`record_seconds`), so that
 the run ends on short ones and nobody idles while another finishes a long one.
 
-Only scenarios that have not run since rigdyn's code or numba changed run ahead: with a warm cache,
-starting the workers and loading each compiled integrator in each of them costs more than they save
-(a warm ``reproduce --quick`` on 2 CPUs: 81 s with two workers, 70 s in one process). A stamp per
-scenario under ``<kernel dir>/ran/<code key>`` records a successful run. Only the package's own
-scenarios run ahead (a worker finds them by id in its own registry); a scenario registered at run
-time (a test, a notebook), a non-local executor or a single scenario runs in the command's process
-as before, and so does a scenario whose run failed in a worker (its error and traceback then come
-from the command's process, as always).
+Every run of two or more scenarios with a local executor and ``--workers`` >= 2 runs ahead, with
+warm caches too: a warm ``reproduce --quick`` on 2 CPUs takes 40 s so, 66 s in one process (with
+two workers besides the command, each loading every integrator it ran, it once took 81 s). Only
+the package's own scenarios run ahead (a worker finds them by id in its own registry); a scenario
+registered at run time (a test, a notebook), a non-local executor or a single scenario runs in the
+command's process, and so does a scenario whose run failed in a worker (its error and traceback
+then come from the command's process, as always).
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import multiprocessing
-import os
-import shutil
 import signal
 import sys
 import time
@@ -42,11 +38,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import numba
 import pydantic
 
-import rigdyn
-from rigdyn.core.codegen import kernel_dir
 from rigdyn.execute.context import ExecutorChoice, figure_png, run_scenario
 from rigdyn.execute.local import usable_cpus
 
@@ -68,7 +61,7 @@ class RunAhead:
     out : Path
         The ``--out`` folder (ensemble jobs keep their chunks in ``<out>/chunks``, as in-process).
     quick : bool
-        Whether these are the reduced sizes (stamped apart from the full ones).
+        Whether these are the reduced sizes (whose recorded run times order them).
     chunk_size : int, optional
         The command's ``--chunk-size``.
     """
@@ -77,8 +70,7 @@ class RunAhead:
                  quick: bool, chunk_size: int | None = None):
         self.quick = quick
         self._out, self._chunk_size = Path(out), chunk_size
-        self._stamps = _stamps()
-        ahead = [(s, c) for s, c in jobs if _packaged(s) and not self._stamp(s).exists()]
+        ahead = [(s, c) for s, c in jobs if _packaged(s)]
         # the command is one of the participants: it runs scenarios too while the workers do
         participants = min(len(ahead), workers, usable_cpus())
         self.processes = participants - 1 if participants > 1 else 0
@@ -146,17 +138,6 @@ class RunAhead:
         except Exception:  # noqa: BLE001 - run again in the command's process, which reports the error
             return None
 
-    def record(self, scenario: Any) -> None:
-        """Stamp a scenario that ran successfully: its integrators are compiled for this code (unless
-        nothing is cached: RIGDYN_KERNEL_CACHE=0)."""
-        if _packaged(scenario) and os.environ.get("RIGDYN_KERNEL_CACHE", "1") != "0":
-            path = self._stamp(scenario)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.touch()
-
-    def _stamp(self, scenario: Any) -> Path:
-        return self._stamps / f"{_safe(scenario.id)}{'.quick' if self.quick else ''}"
-
     def close(self) -> None:
         """Stop the workers (those still running a scenario nobody will take, too)."""
         if self._pool is not None:
@@ -172,25 +153,6 @@ class RunAhead:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-def _stamps() -> Path:
-    """The stamp folder of this code: rigdyn's source files, numba, Python and numba's cache folder.
-    Other code's stamps are removed (whose integrators this code does not use)."""
-    package = Path(rigdyn.__file__).resolve().parent
-    digest = hashlib.sha256(f"{numba.__version__} {sys.version} {os.environ.get('NUMBA_CACHE_DIR', '')}".encode())
-    for path in sorted(package.rglob("*.py")):
-        stat = path.stat()
-        digest.update(f"{path.relative_to(package)} {stat.st_size} {stat.st_mtime_ns}\n".encode())
-    folder = kernel_dir() / "ran" / digest.hexdigest()[:16]
-    if not folder.exists() and folder.parent.is_dir():
-        for other in folder.parent.iterdir():
-            shutil.rmtree(other, ignore_errors=True)
-    return folder
-
-
-def _safe(id_: str) -> str:
-    return "".join(c if c.isalnum() or c in "._-" else "_" for c in id_)
 
 
 def _packaged(scenario: Any) -> bool:
