@@ -209,12 +209,11 @@ def _run(id_: str, name: str, config: pydantic.BaseModel, threads: int, out: Pat
     start = time.perf_counter()
     with ExecutorChoice(workers=threads).open(out=out, chunk_size=chunk_size, log=_log) as execution:
         ds = run_scenario(scenario, config, workers=threads, execution=execution)
-    seconds = time.perf_counter() - start
     try:
         png = figure_png(scenario, ds)
     except Exception:  # noqa: BLE001 - the command draws it again and reports the error
         png = None
-    return ds, seconds, png
+    return ds, time.perf_counter() - start, png  # the drawing counted, as where the command draws
 
 if __name__ == "__main__":  # python -m rigdyn.execute.ahead SUMMARY.json: record that run's times
     if len(sys.argv) != 2:
