@@ -16,8 +16,8 @@ the run times recorded in ``rigdyn/data/scenario_seconds.json`` (:func:`record_s
 the run ends on short ones and nobody idles while another finishes a long one.
 
 Every run of two or more scenarios with a local executor and ``--workers`` >= 2 runs ahead, with
-warm caches too: a warm ``reproduce --quick`` on 2 CPUs takes 40 s so, 66 s in one process (with
-two workers besides the command, each loading every integrator it ran, it once took 81 s). Only
+warm caches too: a warm ``reproduce --quick`` on 2 CPUs takes 40 s run ahead and 66 s in one process
+(with two workers besides the command, each loading every integrator it ran, it once took 81 s). Only
 the package's own scenarios run ahead (a worker finds them by id in its own registry); a scenario
 registered at run time (a test, a notebook), a non-local executor or a single scenario runs in the
 command's process, and so does a scenario whose run failed in a worker (its error and traceback
@@ -175,8 +175,8 @@ def _longest_first(jobs: list[tuple[Any, pydantic.BaseModel]], quick: bool) -> l
 def record_seconds(summary: Mapping[str, Any], path: str | Path | None = None) -> Path:
     """Write the run times [s] of a run's scenarios into the run-time table of its mode
     (:data:`SECONDS_PATH` by default), keeping the other entries; the order they give the run ahead
-    is all they are used for. Record a run that compiled its integrators (empty caches): a
-    scenario's compile is part of what a cold run ahead waits for."""
+    is all they are used for. For the quick sizes, record a run from empty caches: there a
+    scenario's compile is most of what the run waits for; the full sizes' times are mostly run time."""
     path = Path(path or SECONDS_PATH)
     data = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
     mode = "quick" if summary["quick"] else "full"
