@@ -109,13 +109,13 @@ class RunAhead:
 
     def _take_back(self, ahead: list[tuple[Any, Any]]) -> tuple[Any, Any] | None:
         """The longest of ``ahead`` that no worker has started (taken off the queue), or None."""
+        queued = {job[0].id: job for job in ahead}
         for id_ in self._jobs:  # longest first
-            job = next((j for j in ahead if j[0].id == id_), None)
-            if job is not None and self._results[id_].cancel():
+            if id_ in queued and self._results[id_].cancel():
                 del self._results[id_]
                 self._here.add(id_)
                 self.taken_back.append(id_)
-                return job
+                return queued[id_]
         return None
 
     def take(self, id_: str) -> tuple[Any, float, bytes | None] | None:

@@ -156,8 +156,7 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
           sample_period, max_lag, max_steps, max_rate, out_x, out_mode, ev_t, ev_k, ev_xb, ev_xa, ev_m):
     nx = x.shape[0]
     x0 = x.copy()
-    w = (np.zeros(n_inputs), np.zeros(max(n_delays, 1)), np.zeros(max(n_delays, 1)), np.zeros(nx),
-         np.zeros(nx))
+    w = (np.zeros(n_inputs), np.zeros(max(n_delays, 1)), np.zeros(max(n_delays, 1)), np.zeros(nx))
     cap = 256 if n_delays > 0 else 1
     hist = (np.empty(cap), np.empty(cap), np.empty(cap), np.empty((cap, nx)), np.empty((cap, nx, 4)))
     # counters passed to functions start as int64, not as literals (each literal compiles the callee once more)
