@@ -33,6 +33,10 @@ from rigdyn.errors import ConfigError
 __all__ = ["LANES", "RENORMALISE_EVERY", "strobe_lanes"]
 
 LANES = 16  # members per vector block: two AVX-512 or four AVX2 registers of doubles
+# The lane loops read their trip count from an argument (``lanes``, always LANES) or from an array
+# allocated with it: with a constant trip count LLVM unrolls a 16-lane loop into scalar code before its
+# loop vectoriser runs, and numba runs no SLP vectoriser that would pack it again. The schedule's phasor
+# loop ran 2.8 times slower that way, with the same numbers.
 RENORMALISE_EVERY = 512  # steps between phasor renormalisations (|z| drifts ~1 ulp per step)
 FAST = {"contract"}  # FMA contraction only, as in rigdyn.waves.phasor: no reassociation
 
@@ -84,7 +88,7 @@ def rk4_lane(x, v, u, gamma, h, f0, fh, f1):
 def step_lanes(th, om, u, c, s, amp2, rc, rs, gamma, h, f0, fh, f1):
     """One RK4 step of every lane, each lane with its own phasors (c, s of shape (r, LANES))."""
     advance_forcing(c, s, amp2, rc, rs, f0, fh, f1)
-    for j in range(LANES):
+    for j in range(th.shape[0]):
         th[j], om[j] = rk4_lane(th[j], om[j], u[j], gamma, h, f0[j], fh[j], f1[j])
 
 
@@ -94,7 +98,7 @@ def step_lanes_shared(th, om, u, c, s, amp2, rc, rs, gamma, h, f0, fh, f1):
     once for the block, with the same arithmetic as per lane, so the numbers are the same."""
     advance_forcing(c, s, amp2, rc, rs, f0, fh, f1)
     a, b, e = f0[0], fh[0], f1[0]  # scalars, so the lane loop reads no array the forcing wrote
-    for j in range(LANES):
+    for j in range(th.shape[0]):
         th[j], om[j] = rk4_lane(th[j], om[j], u[j], gamma, h, a, b, e)
 
 
@@ -108,16 +112,16 @@ def renormalise_lane(c, s, j):
 
 
 @numba.njit(cache=True, nogil=True, fastmath=FAST)
-def _strobe_block(lo, hi, x0, phases, shared, amp2, rc, rs, gamma, h, n_steps, every, first, out):
-    """Members lo..hi-1 (at most LANES; the last one repeated to fill the block) for n_steps steps,
+def _strobe_block(lo, hi, x0, phases, shared, amp2, rc, rs, gamma, h, n_steps, every, first, out, lanes):
+    """Members lo..hi-1 (at most ``lanes`` = LANES; the last one repeated to fill the block) for n_steps steps,
     writing the state at steps first, first + every, ... into out[member, slot]. ``shared``: every
     member has the phases of row 0, so one set of phasors serves the block."""
     r = amp2.shape[0]
-    width = 1 if shared else LANES
-    th, om, u = np.zeros(LANES), np.zeros(LANES), np.zeros(LANES)
+    width = 1 if shared else lanes
+    th, om, u = np.zeros(lanes), np.zeros(lanes), np.zeros(lanes)
     c, s = np.zeros((r, width)), np.zeros((r, width))
-    f0, fh, f1 = np.zeros(LANES), np.zeros(LANES), np.zeros(LANES)
-    for j in range(LANES):
+    f0, fh, f1 = np.zeros(lanes), np.zeros(lanes), np.zeros(lanes)
+    for j in range(lanes):
         m = min(lo + j, hi - 1)
         th[j], om[j] = x0[m, 0], x0[m, 1]
     for j in range(width):
@@ -152,12 +156,12 @@ def _strobe_block(lo, hi, x0, phases, shared, amp2, rc, rs, gamma, h, n_steps, e
 
 
 @numba.njit(cache=True, parallel=True)
-def _strobe_all(x0, phases, shared, amp2, rc, rs, gamma, h, n_steps, every, first, out):
+def _strobe_all(x0, phases, shared, amp2, rc, rs, gamma, h, n_steps, every, first, out, lanes):
     members = x0.shape[0]
     for b in numba.prange((members + LANES - 1) // LANES):
         lo = b * LANES
         _strobe_block(lo, min(members, lo + LANES), x0, phases, shared, amp2, rc, rs, gamma, h, n_steps, every,
-                      first, out)
+                      first, out, lanes)
 
 
 def strobe_lanes(
@@ -224,7 +228,8 @@ def strobe_lanes(
     previous = numba.get_num_threads()
     numba.set_num_threads(max(1, min(int(workers or previous), numba.config.NUMBA_NUM_THREADS)))
     try:
-        _strobe_all(x0, phi, shared, amp2, rc, rs, float(gamma), float(step), int(n_steps), int(every), first, out)
+        _strobe_all(x0, phi, shared, amp2, rc, rs, float(gamma), float(step), int(n_steps), int(every), first, out,
+                    LANES)
     finally:
         numba.set_num_threads(previous)
     return out

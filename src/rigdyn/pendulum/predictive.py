@@ -190,11 +190,12 @@ def _trigger(j, y, n, threshold, sign, extreme, where, first, pending, peaks, va
 
 
 @numba.njit(cache=True, fastmath=FAST)
-def _schedule_block(amp, freq, phases, lo, hi, h, n_steps, threshold, peaks, valleys, pairs, status):
-    """Peak/valley step pairs of members lo..hi-1 (at most LANES), in lockstep, smoothed components only."""
+def _schedule_block(amp, freq, phases, lo, hi, h, n_steps, threshold, peaks, valleys, pairs, status, lanes):
+    """Peak/valley step pairs of members lo..hi-1 (at most ``lanes`` = LANES), in lockstep, smoothed
+    components only."""
     r = amp.shape[0]
-    c = np.zeros((r, LANES))
-    s = np.zeros((r, LANES))
+    c = np.zeros((r, lanes))
+    s = np.zeros((r, lanes))
     rc = np.cos(freq * h)
     rs = np.sin(freq * h)
     for k in range(r):
@@ -217,7 +218,7 @@ def _schedule_block(amp, freq, phases, lo, hi, h, n_steps, threshold, peaks, val
             y[j] = 0.0
         for k in range(r):
             a, cr, sr = amp[k], rc[k], rs[k]
-            for j in range(LANES):
+            for j in range(lanes):
                 cc, ss = c[k, j], s[k, j]
                 y[j] += a * cc
                 c[k, j] = cc * cr - ss * sr
@@ -252,12 +253,12 @@ def _schedule_block(amp, freq, phases, lo, hi, h, n_steps, threshold, peaks, val
 
 
 @numba.njit(cache=True, parallel=True)
-def _schedule(amp, freq, phases, h, n_steps, threshold, peaks, valleys, pairs, status):
+def _schedule(amp, freq, phases, h, n_steps, threshold, peaks, valleys, pairs, status, lanes):
     blocks = (phases.shape[0] + LANES - 1) // LANES
     for b in numba.prange(blocks):
         lo = b * LANES
         hi = min(phases.shape[0], lo + LANES)
-        _schedule_block(amp, freq, phases, lo, hi, h, n_steps, threshold, peaks, valleys, pairs, status)
+        _schedule_block(amp, freq, phases, lo, hi, h, n_steps, threshold, peaks, valleys, pairs, status, lanes)
 
 
 def wave_schedule(wave: ScaledWave, phases: ArrayLike, control: PredictiveControl, *, step_tau: float,
@@ -300,7 +301,7 @@ def wave_schedule(wave: ScaledWave, phases: ArrayLike, control: PredictiveContro
     pairs = np.zeros(m, np.int64)
     status = np.zeros(m, np.int64)
     _schedule(amp, freq, np.ascontiguousarray(phi[:, keep]), float(step_tau), int(n_steps), threshold,
-              peaks, valleys, pairs, status)
+              peaks, valleys, pairs, status, LANES)
     if status.any():  # cannot happen: the capacity bounds the zeros of the fastest kept component
         raise RuntimeError("wave_schedule: more excursions than the capacity")
     return peaks, valleys, pairs
@@ -366,36 +367,36 @@ def _next_event(n, n_steps, every, slot, mode, pair, pairs, peaks, valleys):
 @numba.njit(cache=True, nogil=True, fastmath=FAST)  # FAST: the inlined lane step keeps its contraction
 def _run_group(lo, hi, task_member, task_control, task_record, phases, x0, peaks, valleys, pairs, amp2, rc,
                rs, gamma, h, n_steps, ctl, every, theta_end, velocity_end, effort, pushes, decisions, steps,
-               status, rec, log, log_count):
-    """Tasks lo..hi-1 through LANES lanes, each lane a state machine (module docstring):
+               status, rec, log, log_count, lanes):
+    """Tasks lo..hi-1 through ``lanes`` (= LANES) lanes, each lane a state machine (module docstring):
 
     FREE (u = 0) -> at a major peak: save state and phasors -> PREDICT (u = 0, the prediction) -> at the
     valley: e, u from the predicted theta; u = 0: back to FREE (the prediction was the run), else restore
     the peak and -> PUSH (u held) -> at the valley: FREE. At the last step the lane writes its task's
     summaries and loads the next task."""
     r = amp2.shape[0]
-    th, om, u = np.zeros(LANES), np.zeros(LANES), np.zeros(LANES)
-    c, s = np.zeros((r, LANES)), np.zeros((r, LANES))
-    c_at_peak, s_at_peak = np.zeros((r, LANES)), np.zeros((r, LANES))
-    th_at_peak, om_at_peak = np.zeros(LANES), np.zeros(LANES)
-    f0, fh, f1 = np.zeros(LANES), np.zeros(LANES), np.zeros(LANES)
-    n = np.zeros(LANES, np.int64)
-    nxt = np.full(LANES, _NEVER, np.int64)
-    task = np.full(LANES, -1, np.int64)
-    mode = np.full(LANES, IDLE, np.int64)
-    pair = np.zeros(LANES, np.int64)
-    used = np.zeros(LANES)
-    count = np.zeros((LANES, 3), np.int64)  # pushes, decisions, lane steps
+    th, om, u = np.zeros(lanes), np.zeros(lanes), np.zeros(lanes)
+    c, s = np.zeros((r, lanes)), np.zeros((r, lanes))
+    c_at_peak, s_at_peak = np.zeros((r, lanes)), np.zeros((r, lanes))
+    th_at_peak, om_at_peak = np.zeros(lanes), np.zeros(lanes)
+    f0, fh, f1 = np.zeros(lanes), np.zeros(lanes), np.zeros(lanes)
+    n = np.zeros(lanes, np.int64)
+    nxt = np.full(lanes, _NEVER, np.int64)
+    task = np.full(lanes, -1, np.int64)
+    mode = np.full(lanes, IDLE, np.int64)
+    pair = np.zeros(lanes, np.int64)
+    used = np.zeros(lanes)
+    count = np.zeros((lanes, 3), np.int64)  # pushes, decisions, lane steps
     queue = lo
     active = 0
-    for j in range(LANES):
+    for j in range(lanes):
         if queue < hi:
             queue = _load(j, queue, task_member, task_control, task_record, phases, x0, pairs, peaks, valleys,
                           n_steps, every, th, om, u, c, s, n, nxt, task, mode, pair, used, count, amp2, rec)
             active += 1
     while active > 0:
         step_lanes(th, om, u, c, s, amp2, rc, rs, gamma, h, f0, fh, f1)
-        for j in range(LANES):
+        for j in range(lanes):
             n[j] += 1
             if n[j] != nxt[j]:
                 continue
@@ -486,12 +487,12 @@ def _load(j, queue, task_member, task_control, task_record, phases, x0, pairs, p
 @numba.njit(cache=True, parallel=True)
 def _run_tasks(groups, task_member, task_control, task_record, phases, x0, peaks, valleys, pairs, amp2, rc, rs,
                gamma, h, n_steps, ctl, every, theta_end, velocity_end, effort, pushes, decisions, steps, status,
-               rec, log, log_count):
+               rec, log, log_count, lanes):
     tasks = task_member.shape[0]
     for g in numba.prange(groups):
         _run_group(g * tasks // groups, (g + 1) * tasks // groups, task_member, task_control, task_record,
                    phases, x0, peaks, valleys, pairs, amp2, rc, rs, gamma, h, n_steps, ctl, every, theta_end,
-                   velocity_end, effort, pushes, decisions, steps, status, rec, log, log_count)
+                   velocity_end, effort, pushes, decisions, steps, status, rec, log, log_count, lanes)
 
 
 @dataclass(frozen=True)
@@ -640,7 +641,7 @@ def run_wave_pendulums(
         _run_tasks(groups, task_member, task_variant == 1, task_record, phi, x0, peaks, valleys, pairs, amp2,
                    rc, rs, float(gamma), h, n_steps, control.kernel_array(wn), int(record_every),
                    out["theta_end"], out["velocity_end"], out["effort"], counts["pushes"], counts["decisions"],
-                   counts["steps"], status, rec, log, log_count)
+                   counts["steps"], status, rec, log, log_count, LANES)
     finally:
         numba.set_num_threads(previous)
 
