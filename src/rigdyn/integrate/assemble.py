@@ -49,10 +49,15 @@ from rigdyn.integrate.reducers import no_reducer
 # glue: the same, inlined by LLVM into its callers (forceinline): a call would copy every buffer's
 # descriptor. numba's own inline="always" inlined them too, but copied and typed each body again at
 # every call site, which made a module's compile about a quarter longer. A generated module is
-# cached when it is a file.
+# cached when it is a file. Both are called from compiled code only, so they are compiled without the
+# wrappers that let Python (or C) call them (no_cpython_wrapper, no_cfunc_wrapper): each wrapper is typed,
+# optimised and turned into machine code of its own, which made the fixed-step template's compile about
+# a tenth longer.
 LEAN = """\
-lean = numba.njit(cache="__file__" in globals(), nogil=True, error_model="numpy", _nrt=False)
-glue = numba.njit(nogil=True, error_model="numpy", _nrt=False, forceinline=True)
+lean = numba.njit(cache="__file__" in globals(), nogil=True, error_model="numpy", _nrt=False,
+                  no_cpython_wrapper=True, no_cfunc_wrapper=True)
+glue = numba.njit(nogil=True, error_model="numpy", _nrt=False, forceinline=True, no_cpython_wrapper=True,
+                  no_cfunc_wrapper=True)
 
 
 @glue
