@@ -456,7 +456,6 @@ from rigdyn.errors import Status
 # Python exception, whose check in every division made ensemble loops several times slower.
 jit = numba.njit(cache={cache}, nogil=True, error_model="numpy")
 inline = numba.njit(cache={cache}, nogil=True, error_model="numpy")
-parallel = numba.njit(cache={cache}, nogil=True, parallel=True, error_model="numpy")
 """
 
 

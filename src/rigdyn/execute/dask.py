@@ -5,9 +5,9 @@ Connect to a running scheduler (``dask scheduler``, workers started with ``dask 
 :meth:`DaskExecutor.local_cluster`. Chunk results travel back to this process, which writes the store:
 the workers need no shared file system, only rigdyn installed.
 
-A worker process runs one chunk at a time, with as many numba threads as the worker has Dask threads
-(``dask worker --nthreads``): the kernels are compiled once per process, and concurrent numba parallel
-regions in one process would oversubscribe it (or abort, with the ``workqueue`` threading layer).
+A worker process runs one chunk at a time, with as many threads as the worker has Dask threads
+(``dask worker --nthreads``; :mod:`rigdyn.core.threads`): the kernels are compiled once per process,
+and chunks run side by side in one process would only oversubscribe its cores.
 When a worker dies, the scheduler runs its chunks elsewhere; chunks are pure, so nothing changes.
 """
 

@@ -1,8 +1,7 @@
 """The in-process executor: chunks one after another, each on all of this process's threads.
 
-numba's parallel loop inside :func:`~rigdyn.integrate.ensemble.simulate_ensemble` spreads a chunk's
-members over the threads, so running chunks concurrently would only oversubscribe the cores (and the
-``workqueue`` threading layer forbids concurrent parallel regions altogether).
+:func:`~rigdyn.integrate.ensemble.simulate_ensemble` spreads a chunk's members over the threads
+(:mod:`rigdyn.core.threads`), so running chunks concurrently would only oversubscribe the cores.
 """
 
 from __future__ import annotations
@@ -32,7 +31,7 @@ class LocalExecutor:
     Parameters
     ----------
     threads : int, optional
-        numba threads per chunk (default: the usable CPUs).
+        Threads per chunk (default: the usable CPUs).
     """
 
     slots = 1  # one chunk at a time; its members run in parallel threads

@@ -1,4 +1,4 @@
-"""Many members of one system on the compiled fixed-step engine, in parallel chunks.
+"""Many members of one system on the compiled fixed-step engine, chunks of them side by side on threads.
 
 Each member is a pure function of its initial state, parameters and random key (derived from the
 master seed and the member's index), so the arrays are identical for any chunk size and any number of
@@ -11,13 +11,12 @@ ensemble is a few numbers per member, not its trajectories.
 
 from __future__ import annotations
 
-
-import numba
 import numpy as np
 
 from rigdyn.core.codegen import ready
 from rigdyn.core.random import member_keys
 from rigdyn.core.system import System
+from rigdyn.core.threads import run_blocks
 from rigdyn.errors import ConfigError, Status
 from rigdyn.integrate.assemble import compiled, history_span, lag_values
 from rigdyn.integrate.reducers import plan
@@ -78,9 +77,9 @@ def simulate_ensemble(
         Summaries computed while integrating (``Window``, ``Last``, ``Spectrum``, ``EventCounts``,
         ``ModeTimes``, ``Custom`` of :mod:`rigdyn.integrate.reducers`), in ``result.summaries``.
     workers : int, optional
-        Threads (default: numba's current setting).
+        Threads (default: numba's thread count for the calling thread).
     chunk_size : int
-        Members per parallel task.
+        Members per block; each thread runs one block at a time, taking the next as it is done.
     max_event_rate : float
         Events per second [1/s] above which a member ends with status EVENT_CAP.
 
@@ -128,17 +127,12 @@ def simulate_ensemble(
     out_mode = np.full((n_save, n), -1, dtype=np.int64)
     status = np.zeros(n, dtype=np.int64)
     n_events = np.zeros(n, dtype=np.int64)
-    run = compiled(system, "fixed_step", reducing.custom_kernel).run_ensemble
-    previous = numba.get_num_threads()
-    numba.set_num_threads(workers or previous)
-    try:
-        keys = member_keys(seed, n if member_index is None else np.asarray(member_index, dtype=np.int64))
-        args = (X, Z, M, run_P, keys, t0, dt, n_steps, int(save_every), sample_every, history_span(system, lags),
-                float(max_event_rate), int(chunk_size), out_x, out_mode, status, n_events, reducing.table,
-                reducing.frequencies, acc, custom)
-        ready(run, args)(*args)
-    finally:
-        numba.set_num_threads(previous)
+    run = compiled(system, "fixed_step", reducing.custom_kernel).run_chunk
+    keys = member_keys(seed, n if member_index is None else np.asarray(member_index, dtype=np.int64))
+    args = (X, Z, M, run_P, keys, t0, dt, n_steps, int(save_every), sample_every, history_span(system, lags),
+            float(max_event_rate), int(chunk_size), out_x, out_mode, status, n_events, reducing.table,
+            reducing.frequencies, acc, custom)
+    run_blocks(ready(run, (0, *args)), -(-n // int(chunk_size)), args, workers)
     summaries, summary_coords = reducing.finish(system, acc, custom)
     return EnsembleResult(
         system=system, t=t0 + dt * save_every * np.arange(n_save), x=out_x, mode=out_mode,

@@ -65,7 +65,7 @@ def pendulum_basins(
         Rounds in which unclassified members continue from where they stopped for another
         ``periods`` periods and are classified again.
     workers : int, optional
-        numba threads; the labels do not depend on it.
+        Threads; the labels do not depend on it.
 
     Returns
     -------

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rigdyn.core.fastmath import vsin
+from rigdyn.core.threads import run_blocks
 from rigdyn.errors import ConfigError
 
 __all__ = ["LANES", "RENORMALISE_EVERY", "strobe_lanes"]
@@ -112,10 +113,13 @@ def renormalise_lane(c, s, j):
 
 
 @numba.njit(cache=True, nogil=True, fastmath=FAST)
-def _strobe_block(lo, hi, x0, phases, shared, amp2, rc, rs, gamma, h, n_steps, every, first, out, lanes):
-    """Members lo..hi-1 (at most ``lanes`` = LANES; the last one repeated to fill the block) for n_steps steps,
-    writing the state at steps first, first + every, ... into out[member, slot]. ``shared``: every
-    member has the phases of row 0, so one set of phasors serves the block."""
+def _strobe_block(b, x0, phases, shared, amp2, rc, rs, gamma, h, n_steps, every, first, out, lanes):
+    """Block b, the members lo = b lanes .. hi - 1 = (b + 1) lanes - 1 (lanes = LANES; the last member
+    repeated to fill the block), for n_steps steps, writing the state at steps first, first + every, ...
+    into out[member, slot]. ``shared``: every member has the phases of row 0, so one set of phasors
+    serves the block."""
+    lo = b * lanes
+    hi = min(x0.shape[0], lo + lanes)
     r = amp2.shape[0]
     width = 1 if shared else lanes
     th, om, u = np.zeros(lanes), np.zeros(lanes), np.zeros(lanes)
@@ -155,15 +159,6 @@ def _strobe_block(lo, hi, x0, phases, shared, amp2, rc, rs, gamma, h, n_steps, e
                 renormalise_lane(c, s, j)
 
 
-@numba.njit(cache=True, parallel=True)
-def _strobe_all(x0, phases, shared, amp2, rc, rs, gamma, h, n_steps, every, first, out, lanes):
-    members = x0.shape[0]
-    for b in numba.prange((members + LANES - 1) // LANES):
-        lo = b * LANES
-        _strobe_block(lo, min(members, lo + LANES), x0, phases, shared, amp2, rc, rs, gamma, h, n_steps, every,
-                      first, out, lanes)
-
-
 def strobe_lanes(
     initial: ArrayLike,
     amplitude: ArrayLike,
@@ -196,7 +191,7 @@ def strobe_lanes(
     every, samples : int
         Keep the states at steps n_steps - (samples - 1) every, ..., n_steps.
     workers : int, optional
-        numba threads (default: numba's current setting); the numbers do not depend on it.
+        Threads (default: numba's thread count for the calling thread); the numbers do not depend on it.
 
     Returns
     -------
@@ -225,11 +220,6 @@ def strobe_lanes(
     rc, rs = np.cos(0.5 * step * nu), np.sin(0.5 * step * nu)
     out = np.full((members, int(samples), 2), np.nan)
     shared = bool(np.all(phi == phi[:1]))  # e.g. basins: one forcing for all members
-    previous = numba.get_num_threads()
-    numba.set_num_threads(max(1, min(int(workers or previous), numba.config.NUMBA_NUM_THREADS)))
-    try:
-        _strobe_all(x0, phi, shared, amp2, rc, rs, float(gamma), float(step), int(n_steps), int(every), first, out,
-                    LANES)
-    finally:
-        numba.set_num_threads(previous)
+    run_blocks(_strobe_block, -(-members // LANES), (x0, phi, shared, amp2, rc, rs, float(gamma), float(step),
+                                                     int(n_steps), int(every), first, out, LANES), workers)
     return out

@@ -39,6 +39,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rigdyn.core.threads import run_blocks, thread_count
 from rigdyn.errors import ConfigError, Status
 from rigdyn.pendulum.lanes import FAST, LANES, RENORMALISE_EVERY, renormalise_lane, step_lanes
 from rigdyn.pendulum.waves import PEAK_FREQUENCY, WAVE_GAMMA, nondimensional_step
@@ -189,10 +190,12 @@ def _trigger(j, y, n, threshold, sign, extreme, where, first, pending, peaks, va
     where[j] = n
 
 
-@numba.njit(cache=True, fastmath=FAST)
-def _schedule_block(amp, freq, phases, lo, hi, h, n_steps, threshold, peaks, valleys, pairs, status, lanes):
-    """Peak/valley step pairs of members lo..hi-1 (at most ``lanes`` = LANES), in lockstep, smoothed
-    components only."""
+@numba.njit(cache=True, nogil=True, fastmath=FAST)
+def _schedule_block(b, amp, freq, phases, h, n_steps, threshold, peaks, valleys, pairs, status, lanes):
+    """Peak/valley step pairs of block b, the members b lanes .. (b + 1) lanes - 1 (lanes = LANES), in
+    lockstep, smoothed components only."""
+    lo = b * lanes
+    hi = min(phases.shape[0], lo + lanes)
     r = amp.shape[0]
     c = np.zeros((r, lanes))
     s = np.zeros((r, lanes))
@@ -252,17 +255,9 @@ def _schedule_block(amp, freq, phases, lo, hi, h, n_steps, threshold, peaks, val
             valleys[lo + j, q] = lane_valleys[j, q]
 
 
-@numba.njit(cache=True, parallel=True)
-def _schedule(amp, freq, phases, h, n_steps, threshold, peaks, valleys, pairs, status, lanes):
-    blocks = (phases.shape[0] + LANES - 1) // LANES
-    for b in numba.prange(blocks):
-        lo = b * LANES
-        hi = min(phases.shape[0], lo + LANES)
-        _schedule_block(amp, freq, phases, lo, hi, h, n_steps, threshold, peaks, valleys, pairs, status, lanes)
-
-
 def wave_schedule(wave: ScaledWave, phases: ArrayLike, control: PredictiveControl, *, step_tau: float,
-                  n_steps: int, peak_frequency: float = PEAK_FREQUENCY) -> tuple[NDArray, NDArray, NDArray]:
+                  n_steps: int, peak_frequency: float = PEAK_FREQUENCY,
+                  workers: int | None = None) -> tuple[NDArray, NDArray, NDArray]:
     """Major peak and valley step indices of each member's smoothed wave on the grid n h, n = 0..n_steps.
 
     The first excursion (which may have begun before tau = 0) and the last unfinished one are left
@@ -280,6 +275,10 @@ def wave_schedule(wave: ScaledWave, phases: ArrayLike, control: PredictiveContro
         h [1].
     n_steps : int
         Steps of the run.
+    peak_frequency : float
+        nu_peak [1] of the smoothing's cut-off.
+    workers : int, optional
+        Threads (default: numba's thread count for the calling thread); the numbers do not depend on it.
 
     Returns
     -------
@@ -300,8 +299,9 @@ def wave_schedule(wave: ScaledWave, phases: ArrayLike, control: PredictiveContro
     valleys = np.zeros((m, capacity), np.int64)
     pairs = np.zeros(m, np.int64)
     status = np.zeros(m, np.int64)
-    _schedule(amp, freq, np.ascontiguousarray(phi[:, keep]), float(step_tau), int(n_steps), threshold,
-              peaks, valleys, pairs, status, LANES)
+    run_blocks(_schedule_block, -(-m // LANES), (amp, freq, np.ascontiguousarray(phi[:, keep]), float(step_tau),
+                                                 int(n_steps), threshold, peaks, valleys, pairs, status, LANES),
+               workers)
     if status.any():  # cannot happen: the capacity bounds the zeros of the fastest kept component
         raise RuntimeError("wave_schedule: more excursions than the capacity")
     return peaks, valleys, pairs
@@ -365,15 +365,18 @@ def _next_event(n, n_steps, every, slot, mode, pair, pairs, peaks, valleys):
 
 
 @numba.njit(cache=True, nogil=True, fastmath=FAST)  # FAST: the inlined lane step keeps its contraction
-def _run_group(lo, hi, task_member, task_control, task_record, phases, x0, peaks, valleys, pairs, amp2, rc,
+def _run_group(g, groups, task_member, task_control, task_record, phases, x0, peaks, valleys, pairs, amp2, rc,
                rs, gamma, h, n_steps, ctl, every, theta_end, velocity_end, effort, pushes, decisions, steps,
                status, rec, log, log_count, lanes):
-    """Tasks lo..hi-1 through ``lanes`` (= LANES) lanes, each lane a state machine (module docstring):
+    """Group g of ``groups``: its share of the tasks through ``lanes`` (= LANES) lanes, each lane a state
+    machine (module docstring):
 
     FREE (u = 0) -> at a major peak: save state and phasors -> PREDICT (u = 0, the prediction) -> at the
     valley: e, u from the predicted theta; u = 0: back to FREE (the prediction was the run), else restore
     the peak and -> PUSH (u held) -> at the valley: FREE. At the last step the lane writes its task's
     summaries and loads the next task."""
+    lo = g * task_member.shape[0] // groups
+    hi = (g + 1) * task_member.shape[0] // groups
     r = amp2.shape[0]
     th, om, u = np.zeros(lanes), np.zeros(lanes), np.zeros(lanes)
     c, s = np.zeros((r, lanes)), np.zeros((r, lanes))
@@ -479,20 +482,10 @@ def _load(j, queue, task_member, task_control, task_record, phases, x0, pairs, p
     used[j] = 0.0
     count[j, 0], count[j, 1], count[j, 2] = 0, 0, 0
     slot = task_record[queue]
-    _record(slot, 0, every, j, th, om, u, c, amp2, rec)
-    nxt[j] = _next_event(0, n_steps, every, slot, FREE, pair[j], pairs[m], peaks[m], valleys[m])
+    # n[j] and mode[j] (0 and FREE) rather than literals, which would compile both callees once more
+    _record(slot, n[j], every, j, th, om, u, c, amp2, rec)
+    nxt[j] = _next_event(n[j], n_steps, every, slot, mode[j], pair[j], pairs[m], peaks[m], valleys[m])
     return queue + 1
-
-
-@numba.njit(cache=True, parallel=True)
-def _run_tasks(groups, task_member, task_control, task_record, phases, x0, peaks, valleys, pairs, amp2, rc, rs,
-               gamma, h, n_steps, ctl, every, theta_end, velocity_end, effort, pushes, decisions, steps, status,
-               rec, log, log_count, lanes):
-    tasks = task_member.shape[0]
-    for g in numba.prange(groups):
-        _run_group(g * tasks // groups, (g + 1) * tasks // groups, task_member, task_control, task_record,
-                   phases, x0, peaks, valleys, pairs, amp2, rc, rs, gamma, h, n_steps, ctl, every, theta_end,
-                   velocity_end, effort, pushes, decisions, steps, status, rec, log, log_count, lanes)
 
 
 @dataclass(frozen=True)
@@ -583,7 +576,7 @@ def run_wave_pendulums(
     record : array_like of int
         Rows whose time series are kept (both variants), every ``record_every`` steps.
     workers : int, optional
-        numba threads (default: numba's current setting).
+        Threads (default: numba's thread count for the calling thread); the numbers do not depend on it.
 
     Returns
     -------
@@ -610,7 +603,7 @@ def run_wave_pendulums(
     h, n_steps = nondimensional_step(step_s, duration_s, wn)
     if 1 in variants:
         peaks, valleys, pairs = wave_schedule(wave, phi, control, step_tau=h, n_steps=n_steps,
-                                              peak_frequency=peak_frequency)
+                                              peak_frequency=peak_frequency, workers=workers)
     else:  # uncontrolled lanes never look at the schedule: skip the pass over the wave
         peaks = valleys = np.zeros((members, 0), np.int64)
         pairs = np.zeros(members, np.int64)
@@ -633,17 +626,12 @@ def run_wave_pendulums(
     out = {name: np.full(n_tasks, np.nan) for name in ("theta_end", "velocity_end", "effort")}
     counts = {name: np.zeros(n_tasks, np.int64) for name in ("pushes", "decisions", "steps")}
     status = np.full(n_tasks, -1, np.int64)
-    threads = workers or numba.get_num_threads()
-    previous = numba.get_num_threads()
-    numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
-    try:
-        groups = max(1, min(numba.get_num_threads(), -(-n_tasks // LANES)))
-        _run_tasks(groups, task_member, task_variant == 1, task_record, phi, x0, peaks, valleys, pairs, amp2,
-                   rc, rs, float(gamma), h, n_steps, control.kernel_array(wn), int(record_every),
-                   out["theta_end"], out["velocity_end"], out["effort"], counts["pushes"], counts["decisions"],
-                   counts["steps"], status, rec, log, log_count, LANES)
-    finally:
-        numba.set_num_threads(previous)
+    groups = max(1, min(thread_count(workers), -(-n_tasks // LANES)))
+    run_blocks(_run_group, groups, (groups, task_member, task_variant == 1, task_record, phi, x0, peaks, valleys,
+                                    pairs, amp2, rc, rs, float(gamma), h, n_steps, control.kernel_array(wn),
+                                    int(record_every), out["theta_end"], out["velocity_end"], out["effort"],
+                                    counts["pushes"], counts["decisions"], counts["steps"], status, rec, log,
+                                    log_count, LANES), groups)
 
     def per_variant(values, fill):
         table = np.full((members, 2), fill, dtype=values.dtype)

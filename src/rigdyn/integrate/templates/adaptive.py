@@ -28,7 +28,7 @@ of the system's discrete update. The history reaches ``max_lag`` back, also from
 # A template: rigdyn.integrate.assemble prepends, for one system, the dispatch functions (field,
 # guard_values, jump, lags), the system's kernels (sample, history) and constants (directions,
 # terminal, n_guards, n_delays, n_inputs, delay_states, has_sample); rigdyn.core.codegen binds
-# the decorators jit, inline and parallel and compiles the file once per system structure. The
+# the decorators jit and inline and compiles the file once per system structure. The
 # per-stage helpers are @glue (assemble.LEAN): inlined by LLVM, so a stage passes no arrays in a call.
 # assemble.LEAN also gives copy(src, dst), the loop that stands for array assignments.
 # ruff: noqa: F821

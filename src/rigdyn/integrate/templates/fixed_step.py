@@ -31,7 +31,7 @@ Reducers (``rigdyn.integrate.reducers``) are rows of an integer table over one a
 member: ``reduce_point`` updates those that sample a grid point, ``reduce_event`` those that count
 events or time in modes; the trajectory is stored only when ``save_every`` > 0.
 
-``run_ensemble`` runs ``member`` over chunks of members in parallel.
+``run_chunk`` runs ``member`` over one chunk of members; chunks run side by side on threads.
 """
 
 # A template: rigdyn.integrate.assemble prepends, for one system, the dispatch functions (rhs,
@@ -39,7 +39,7 @@ events or time in modes; the trajectory is stored only when ``save_every`` > 0.
 # (n_states, directions, terminal, n_guards, n_delays, n_inputs, delay_states, has_sample,
 # shared_lag_index, rhs_reads_delays, inputs_read_state, inputs_read_delays) and the decorators
 # lean and glue with copy(src, dst); the Custom reducer's kernel custom_reducer;
-# rigdyn.core.codegen binds the decorators jit, inline and parallel and compiles the file once per
+# rigdyn.core.codegen binds the decorators jit and inline and compiles the file once per
 # system structure.
 #
 # Cost model of the step loop, which decides the decorators. member() allocates the buffers (@jit);
@@ -515,16 +515,15 @@ def member(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_lag
                      x.copy(), w, table, freqs, acc, custom)
 
 
-@parallel
-def run_ensemble(X, Z, M, P, keys, t0, h, n_steps, save_every, sample_every, max_lag, max_rate, chunk,
-                 out_x, out_mode, status, n_events, table, freqs, acc, custom):
-    """Every member, chunks of ``chunk`` members in parallel; results (and the reducers'
-    accumulator rows acc, custom) in place."""
+@jit
+def run_chunk(c, X, Z, M, P, keys, t0, h, n_steps, save_every, sample_every, max_lag, max_rate, chunk,
+              out_x, out_mode, status, n_events, table, freqs, acc, custom):
+    """Members c chunk .. (c + 1) chunk - 1; results (and the reducers' accumulator rows acc, custom)
+    in place. Chunks run side by side on threads (``rigdyn.core.threads.run_blocks``)."""
     n = X.shape[0]
     shared = P.shape[0] == 1
-    for c in numba.prange((n + chunk - 1) // chunk):
-        for j in range(c * chunk, min(n, (c + 1) * chunk)):
-            pj = P[0] if shared else P[j]
-            st, ne, m = member(X[j], Z[j], M[j], pj, keys[j], t0, h, n_steps, save_every,
-                               sample_every, max_lag, max_rate, out_x, out_mode, j, table, freqs, acc[j], custom[j])
-            status[j], n_events[j], M[j] = st, ne, m
+    for j in range(c * chunk, min(n, (c + 1) * chunk)):
+        pj = P[0] if shared else P[j]
+        st, ne, m = member(X[j], Z[j], M[j], pj, keys[j], t0, h, n_steps, save_every,
+                           sample_every, max_lag, max_rate, out_x, out_mode, j, table, freqs, acc[j], custom[j])
+        status[j], n_events[j], M[j] = st, ne, m
