@@ -401,7 +401,7 @@ def w5_c_input(members: int, duration: float, path: Path) -> dict:
     pc0 = len(loop.params.plant.to_array())
     pa0 = pc0 + len(loop.params.controller.to_array())
     save_every = int(round(SAVE_S / W5_DT))
-    ring = int(math.ceil(history_span(loop, lag_values(loop, run_p)) / W5_DT)) + 3  # as the engine's member()
+    ring = int(math.ceil(history_span(loop, lag_values(loop, run_p)) / W5_DT)) + 3  # as the engine's run_chunk()
     header = [len(rows), run_p.shape[1], int(round(duration / W5_DT)), 0.0, W5_DT, save_every, W5_DT * save_every,
               duration - TAIL_S, ring, pc0, pa0, lag]
     np.concatenate([header, run_p.ravel(), x0.ravel()]).astype(np.float64).tofile(path)

@@ -31,7 +31,7 @@ Reducers (``rigdyn.integrate.reducers``) are rows of an integer table over one a
 member: ``reduce_point`` updates those that sample a grid point, ``reduce_event`` those that count
 events or time in modes; the trajectory is stored only when ``save_every`` > 0.
 
-``run_chunk`` runs ``member`` over one chunk of members; chunks run side by side on threads.
+``run_chunk`` runs ``integrate`` over one chunk of members; chunks run side by side on threads.
 """
 
 # A template: rigdyn.integrate.assemble prepends, for one system, the dispatch functions (rhs,
@@ -42,7 +42,7 @@ events or time in modes; the trajectory is stored only when ``save_every`` > 0.
 # rigdyn.core.codegen binds the decorators jit and inline and compiles the file once per
 # system structure.
 #
-# Cost model of the step loop, which decides the decorators. member() allocates the buffers (@jit);
+# Cost model of the step loop, which decides the decorators. run_chunk() allocates the buffers (@jit);
 # everything it runs after that is compiled without numba's reference counting (@lean, @glue): a
 # call otherwise increments and decrements the count of each array argument, atomic operations that
 # cost several times the arithmetic of a step. The small functions that pass the buffers around
@@ -57,7 +57,7 @@ from rigdyn.integrate.numerics import (EVENT_WINDOW, MAX_EVENTS_PER_STEP, REDUCE
                                        REDUCE_MODE_TIME, REDUCE_SPECTRUM, REDUCE_WINDOW, ROOT_ITERATIONS, ROOT_RTOL,
                                        hermite)
 
-# The buffers of one member (allocated once by member()).
+# The buffers of one member (allocated once by run_chunk()).
 #   u, xd, lag, hist: inputs, delayed states, lags [s], history state, for one time point
 #   u_mid, u_end: the inputs at mid-step and at the step's end (inputs_read_state False)
 #   ring_x, ring_f: grid states and derivatives, row n % size for step n
@@ -506,24 +506,19 @@ def integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_
 
 
 @jit
-def member(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_lag, max_rate,
-           out_x, out_mode, j, table, freqs, acc, custom):
-    """One member: its buffers (the ring holds max_lag [s] of steps), then integrate()."""
-    size = int(math.ceil(max_lag / h)) + 3 if n_delays > 0 else 2
-    w = new_work(n_states, size)
-    return integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_rate, out_x, out_mode, j,
-                     x.copy(), w, table, freqs, acc, custom)
-
-
-@jit
 def run_chunk(c, X, Z, M, P, keys, t0, h, n_steps, save_every, sample_every, max_lag, max_rate, chunk,
               out_x, out_mode, status, n_events, table, freqs, acc, custom):
-    """Members c chunk .. (c + 1) chunk - 1; results (and the reducers' accumulator rows acc, custom)
-    in place. Chunks run side by side on threads (``rigdyn.core.threads.run_blocks``)."""
+    """Members c chunk .. (c + 1) chunk - 1, each with buffers of its own (the ring holds max_lag [s] of
+    steps) through integrate(); results (and the reducers' accumulator rows acc, custom) in place.
+    Chunks run side by side on threads (``rigdyn.core.threads.run_blocks``)."""
+    # One function, not a per-member one under it: numba optimises each compiled function together with
+    # everything it calls, so every level above integrate() costs a pass over the whole step loop.
     n = X.shape[0]
     shared = P.shape[0] == 1
+    size = int(math.ceil(max_lag / h)) + 3 if n_delays > 0 else 2
     for j in range(c * chunk, min(n, (c + 1) * chunk)):
         pj = P[0] if shared else P[j]
-        st, ne, m = member(X[j], Z[j], M[j], pj, keys[j], t0, h, n_steps, save_every,
-                           sample_every, max_lag, max_rate, out_x, out_mode, j, table, freqs, acc[j], custom[j])
+        x = X[j]
+        st, ne, m = integrate(x, Z[j], M[j], pj, keys[j], t0, h, n_steps, save_every, sample_every, max_rate, out_x,
+                              out_mode, j, x.copy(), new_work(n_states, size), table, freqs, acc[j], custom[j])
         status[j], n_events[j], M[j] = st, ne, m
