@@ -39,6 +39,7 @@ import pydantic
 
 import rigdyn
 from rigdyn.core.system import System, Variable
+from rigdyn.core.threads import thread_count
 from rigdyn.errors import ConfigError
 from rigdyn.integrate.ensemble import simulate_ensemble
 from rigdyn.integrate.solution import EnsembleResult
@@ -132,9 +133,10 @@ def task_threads() -> int:
     Returns
     -------
     int
-        numba's thread count for the calling thread, which :func:`compute_chunk` sets per task.
+        numba's thread count for the calling thread, which :func:`compute_chunk` sets per task
+        (``rigdyn.core.threads.thread_count``, the kernels' default).
     """
-    return numba.get_num_threads()
+    return thread_count()
 
 
 def compute_chunk(job: Job, start: int, stop: int, threads: int) -> tuple[dict[str, np.ndarray], float]:

@@ -205,19 +205,19 @@ def _schedule_block(b, amp, freq, phases, h, n_steps, threshold, peaks, valleys,
         for j in range(hi - lo):
             c[k, j] = math.cos(phases[lo + j, k])
             s[k, j] = math.sin(phases[lo + j, k])
-    y = np.zeros(LANES)
-    sign = np.zeros(LANES)
-    extreme = np.zeros(LANES)
-    where = np.zeros(LANES, np.int64)
-    first = np.ones(LANES, np.bool_)
-    pending = np.full(LANES, -1, np.int64)
-    lane_peaks = np.zeros((LANES, peaks.shape[1]), np.int64)
-    lane_valleys = np.zeros((LANES, peaks.shape[1]), np.int64)
-    lane_pairs = np.zeros(LANES, np.int64)
-    lane_status = np.zeros(LANES, np.int64)
-    flip = np.zeros(LANES, np.bool_)
+    y = np.zeros(lanes)
+    sign = np.zeros(lanes)
+    extreme = np.zeros(lanes)
+    where = np.zeros(lanes, np.int64)
+    first = np.ones(lanes, np.bool_)
+    pending = np.full(lanes, -1, np.int64)
+    lane_peaks = np.zeros((lanes, peaks.shape[1]), np.int64)
+    lane_valleys = np.zeros((lanes, peaks.shape[1]), np.int64)
+    lane_pairs = np.zeros(lanes, np.int64)
+    lane_status = np.zeros(lanes, np.int64)
+    flip = np.zeros(lanes, np.bool_)
     for n in range(n_steps + 1):
-        for j in range(LANES):
+        for j in range(lanes):
             y[j] = 0.0
         for k in range(r):
             a, cr, sr = amp[k], rc[k], rs[k]
@@ -227,7 +227,7 @@ def _schedule_block(b, amp, freq, phases, h, n_steps, threshold, peaks, valleys,
                 c[k, j] = cc * cr - ss * sr
                 s[k, j] = ss * cr + cc * sr
         found = False
-        for j in range(LANES):
+        for j in range(lanes):
             sg = sign[j]
             v = y[j]
             better = sg * v > sg * extreme[j]
@@ -243,7 +243,7 @@ def _schedule_block(b, amp, freq, phases, h, n_steps, threshold, peaks, valleys,
                              lane_valleys, lane_pairs, lane_status)
         if (n + 1) % RENORMALISE_EVERY == 0:
             for k in range(r):
-                for j in range(LANES):
+                for j in range(lanes):
                     g = 1.5 - 0.5 * (c[k, j] * c[k, j] + s[k, j] * s[k, j])
                     c[k, j] *= g
                     s[k, j] *= g
