@@ -55,7 +55,7 @@ from rigdyn.integrate.reducers import no_reducer
 # a tenth longer.
 LEAN = """\
 lean = numba.njit(cache="__file__" in globals(), nogil=True, error_model="numpy", _nrt=False,
-                  no_cpython_wrapper=True, no_cfunc_wrapper=True)
+                  forceinline=False, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 glue = numba.njit(nogil=True, error_model="numpy", _nrt=False, forceinline=True, no_cpython_wrapper=True,
                   no_cfunc_wrapper=True)
 
@@ -112,9 +112,9 @@ def dispatch_source(system: System) -> tuple[str, dict, dict]:
             jump.append(f"        reset{k}(t, x, u, z, p)")
         jump.append(f"        return {modes.index(g.target) if g.target else 'mode'}")
     lines.append("    return")
-    lines += ["", "", "@lean", "def field(t, x, xd, z, p, mode, u, dx):", "    inputs(t, x, xd, z, p, u)",
+    lines += ["", "", "@glue", "def field(t, x, xd, z, p, mode, u, dx):", "    inputs(t, x, xd, z, p, u)",
               "    rhs(t, x, xd, u, p, mode, dx)"]
-    lines += ["", "", "@lean", "def guard_values(t, x, xd, z, p, mode, u, g):", "    inputs(t, x, xd, z, p, u)",
+    lines += ["", "", "@glue", "def guard_values(t, x, xd, z, p, mode, u, g):", "    inputs(t, x, xd, z, p, u)",
               "    guard_conditions(t, x, u, z, p, mode, g)"]
     jump.append("    return mode")
     # the constant lags are values read from p: a new value runs on the same code

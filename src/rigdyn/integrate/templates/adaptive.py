@@ -90,6 +90,19 @@ def guards_at(t, y, z, p, mode, t0, x0, hist, n_hist, w, g):
     delayed(t, y, z, p, t0, x0, hist, n_hist, w)
     guard_values(t, y, w[1], z, p, mode, w[0], g)
 
+@lean
+def deriv_call(t, y, z, p, mode, t0, x0, hist, n_hist, w, out):
+    """deriv() as a call, for the paths taken at an event, a sample or a stop (@glue is inlined at
+    every call site, and with it the system's vector field)."""
+    deriv(t, y, z, p, mode, t0, x0, hist, n_hist, w, out)
+
+
+@lean
+def guards_call(t, y, z, p, mode, t0, x0, hist, n_hist, w, g):
+    """guards_at() as a call, for the same paths."""
+    guards_at(t, y, z, p, mode, t0, x0, hist, n_hist, w, g)
+
+
 @jit
 def vertex(a, fa, b, fb, c, fc):
     """Abscissa of the extremum of the parabola through three points (b if they are collinear)."""
@@ -179,10 +192,10 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
         delayed(t, x, z, p, t0, x0, hist, n_hist, w)
         sample(k_sample, t, x, w[1], z, p, key)
         k_sample += 1
-    deriv(t, x, z, p, mode, t0, x0, hist, n_hist, w, K[0])
+    deriv_call(t, x, z, p, mode, t0, x0, hist, n_hist, w, K[0])
     n_rhs += 1
     if n_guards > 0:
-        guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
+        guards_call(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
         copy(g, armed)
     while i_save < save_t.shape[0] and save_t[i_save] <= t:
         copy(x, out_x[i_save])
@@ -281,7 +294,7 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
                         if not math.isnan(bk) and abs(ak) < abs(bk) and abs(ak) < abs(gk) and (bk > 0.0) == (ak > 0.0):
                             tv = vertex(th_back, bk, th_lo, ak, th, gk)
                             dense(tv, h, x, Q, xs)
-                            guards_at(t + tv * h, xs, z, p, mode, t0, x0, hist, n_hist, w, g_root)
+                            guards_call(t + tv * h, xs, z, p, mode, t0, x0, hist, n_hist, w, g_root)
                             if g_root[k] == 0.0 or (g_root[k] > 0.0) != (ak > 0.0):
                                 lo, glo = (th_back, bk) if tv < th_lo else (th_lo, ak)
                                 hi, ghi, crossed = tv, g_root[k], True
@@ -337,10 +350,10 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
                 i_stop += 1
                 changed = True
             if changed:
-                deriv(t, x, z, p, mode, t0, x0, hist, n_hist, w, K[0])
+                deriv_call(t, x, z, p, mode, t0, x0, hist, n_hist, w, K[0])
                 n_rhs += 1
                 if n_guards > 0:
-                    guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
+                    guards_call(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
                     for k in range(n_guards):
                         if arm_t[k] <= t and (math.isnan(g[k]) or (g[k] != 0.0 and not armed[k] == 0.0)):
                             armed[k] = g[k]
@@ -350,7 +363,7 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
         dense((t_event - t) / h, h, x, Q, xs)
         copy(xs, x)
         t = t_event
-        guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
+        guards_call(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
         if n_ev < ev_t.shape[0]:
             ev_t[n_ev], ev_k[n_ev] = t, first
             copy(x, ev_xb[n_ev])
@@ -367,11 +380,11 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
             status = Status.TERMINATED
         if status != Status.SUCCESS:
             break
-        guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
+        guards_call(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
         for k in range(n_guards):
             if arm_t[k] <= t:
                 armed[k] = g[k]
-        deriv(t, x, z, p, mode, t0, x0, hist, n_hist, w, K[0])
+        deriv_call(t, x, z, p, mode, t0, x0, hist, n_hist, w, K[0])
         n_rhs += 1
         if not math.isnan(g[first]):
             # the guard that fired sits at zero, up to event_tol past it: armed with its value a
@@ -380,13 +393,13 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
             nudge = max(100.0 * event_tol, 1e-12 * abs(t))
             for i in range(nx):
                 xs[i] = x[i] + nudge * K[0, i]
-            guards_at(t + nudge, xs, z, p, mode, t0, x0, hist, n_hist, w, g)
+            guards_call(t + nudge, xs, z, p, mode, t0, x0, hist, n_hist, w, g)
             leaves = g[first] != 0.0 and (g[first] > 0.0) != (post > 0.0)
-            deriv(t + nudge, xs, z, p, mode, t0, x0, hist, n_hist, w, K[1])
+            deriv_call(t + nudge, xs, z, p, mode, t0, x0, hist, n_hist, w, K[1])
             n_rhs += 1
             for i in range(nx):
                 ytmp[i] = x[i] + 0.5 * nudge * (K[0, i] + K[1, i])
-            guards_at(t + nudge, ytmp, z, p, mode, t0, x0, hist, n_hist, w, g)
+            guards_call(t + nudge, ytmp, z, p, mode, t0, x0, hist, n_hist, w, g)
             back = g[first] == 0.0 or (g[first] > 0.0) == (post > 0.0)
             if leaves and back:  # crossed again, in its direction, within the nudge: unresolvable
                 status = Status.EVENT_CAP
@@ -400,9 +413,9 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
         if has_sample and t >= t0 + k_sample * sample_period:
             sample(k_sample, t, x, w[1], z, p, key)
             k_sample += 1
-            deriv(t, x, z, p, mode, t0, x0, hist, n_hist, w, K[0])
+            deriv_call(t, x, z, p, mode, t0, x0, hist, n_hist, w, K[0])
             n_rhs += 1
-            guards_at(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
+            guards_call(t, x, z, p, mode, t0, x0, hist, n_hist, w, g)
             for k in range(n_guards):
                 if k != first and arm_t[k] <= t and (math.isnan(g[k]) or g[k] != 0.0):
                     armed[k] = g[k]
