@@ -41,7 +41,7 @@ def hermite(th, dt, y0, f0, y1, f1):
             + (-2 * th3 + 3 * th2) * y1 + (th3 - th2) * dt * f1)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, forceinline=True)
 def dense(th, h, y, Q, out):
     for i in range(y.shape[0]):
         out[i] = y[i] + h * th * (Q[i, 0] + th * (Q[i, 1] + th * (Q[i, 2] + th * Q[i, 3])))

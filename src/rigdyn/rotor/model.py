@@ -41,7 +41,7 @@ SEPARATION_RULES = {0.0: "free until the gap closes", 1.0: "contact while separa
 # The vector fields, guards and resets are inlined into the integrator at numba's level (inline="always"):
 # called as separately compiled functions, each of the ~12 calls per integration step cost more than the
 # small computation inside it, and the whole step took ~1.8 times as long. Inlining changes no result.
-kernel = numba.njit(cache=True, inline="always")
+kernel = numba.njit(cache=True, forceinline=True)
 RELAXED_CLOCK = 1.0  # t_free [s] of a ring that has long relaxed (>= 1e4 time constants)
 
 
