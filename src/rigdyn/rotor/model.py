@@ -42,6 +42,7 @@ SEPARATION_RULES = {0.0: "free until the gap closes", 1.0: "contact while separa
 # called as separately compiled functions, each of the ~12 calls per integration step cost more than the
 # small computation inside it, and the whole step took ~1.8 times as long. Inlining changes no result.
 kernel = numba.njit(cache=True, forceinline=True)
+EXP_UNDERFLOW = 746.0  # exp(-x) rounds to 0.0 for x above about 745.2
 RELAXED_CLOCK = 1.0  # t_free [s] of a ring that has long relaxed (>= 1e4 time constants)
 
 
@@ -128,7 +129,10 @@ def _relax(s0, clock, k, c):
     """Free ring coordinate after relaxing for ``clock`` seconds from s0 [m]: k s + c s' = 0."""
     if c == 0.0:
         return 0.0
-    return s0 * math.exp(-clock * k / c)
+    decay = clock * k / c
+    if decay > EXP_UNDERFLOW:  # exp(-decay) is 0.0: skip libm's underflow path (errno), 3 % of a sweep
+        return s0 * 0.0
+    return s0 * math.exp(-decay)
 
 
 @kernel
