@@ -179,7 +179,7 @@ class SoftTorqueParams(TopDriveParams):
 # inline them into the integrators' loops (see core.system). They allocate nothing; the restart runs
 # only at switchings and keeps numba's defaults.
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def controller_on(t, pc):
     """True while t lies in one of the windows [on_i, off_i)."""
     for i in range(MAX_WINDOWS):
@@ -188,7 +188,7 @@ def controller_on(t, pc):
     return False
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def _sliding_mode(y, xc, pc):
     wd, lam = pc[_WD], pc[_G]
     c, ct, k, jt = pc[_G + 1], pc[_G + 2], pc[_G + 3], pc[_G + 4]
@@ -206,12 +206,12 @@ def _sliding_mode(y, xc, pc):
     return t_eq + t_sw
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def _string_torque_estimate(y, k_hat, c_hat):
     return k_hat * y[1] + c_hat * (y[0] - y[2])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def _soft_torque_error(y, xc, pc):
     t_string = _string_torque_estimate(y, pc[_G + 4], pc[_G + 5])
     return pc[_WD] - y[0] - pc[_G + 2] * (t_string - xc[1])

@@ -117,13 +117,13 @@ class TwoDofParams(BitRockFields):
 # integrators' loops, where a call would pass every array's descriptor (see core.system). They
 # allocate nothing; the resets run only at events and keep numba's defaults.
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def one_dof_top_speed(t, p):
     """Prescribed top speed w_t + A_p sin(w_p t + theta_p) [rad/s] (Eq. 4.3)."""
     return p[9] + p[10] * math.sin(p[11] * t + p[12])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def _one_dof_string_torque(t, x, p):
     """T_st = c (w_top - w_b) + k twist [N m] (Eq. 4.8, the sinusoid once)."""
     return p[7] * (one_dof_top_speed(t, p) - x[1]) + p[8] * x[0]
@@ -156,13 +156,13 @@ def one_dof_stop(t, x, u, z, p):
 
 # ---- 2-DOF kernels: p = [law(6) | J_t, c_t, J, c, k] -----------------------------------------------
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def _two_dof_string_torque(x, p):
     """T_st = c (w_t - w_b) + k twist [N m] (Eq. 4.18 with w_b = 0)."""
     return p[9] * (x[0] - x[2]) + p[10] * x[1]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def _two_dof_top(x, u, p, dx):
     dx[0] = (u[0] - (p[7] + p[9]) * x[0] + p[9] * x[2] - p[10] * x[1]) / p[6]
     dx[1] = x[0] - x[2]

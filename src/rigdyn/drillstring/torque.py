@@ -41,7 +41,7 @@ _SERIES_TERMS = 22  # x^n / (n! (n + 3)) < 1e-22 for n = 22, |x| < 1
 _SERIES = tuple((-1) ** n / (math.factorial(n) * (n + 3)) if n <= _SERIES_TERMS else 0.0 for n in range(24))
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def _decay_series(x):
     """The series of g(x) by four interleaved Horner chains in x^4.
 
@@ -60,7 +60,7 @@ def _decay_series(x):
     return (a0 + x * a1) + x2 * (a2 + x * a3)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def decay_shape(x):
     """g(x) = (2 - e^{-x}(x^2 + 2x + 2)) / x^3 [1], with the series below SERIES_THRESHOLD."""
     if abs(x) < SERIES_THRESHOLD:
@@ -68,13 +68,13 @@ def decay_shape(x):
     return (2.0 - math.exp(-x) * (x * x + 2.0 * x + 2.0)) / (x * x * x)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def breakaway_kernel(p):
     """T_cf [N m] from a parameter array whose first fields are the law's (see LAW_FIELDS)."""
     return (2.0 / 3.0) * p[1] * p[0]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False, forceinline=True)
 def slip_kernel(w, p):
     """T_dr(w) [N m] for the bit speed w [rad/s]; p as in :func:`breakaway_kernel`."""
     v = w * p[5]  # speed in the unit of the parameters
