@@ -112,9 +112,28 @@ def test_history_is_kept_as_long_as_the_lag_of_the_run():
     assert sol.x[1, 0] == pytest.approx(-8.0 + 1.125, abs=1e-10)
 
 
+def test_a_lag_of_zero_reads_the_present_state():
+    """tau = 0 makes x' = a x + b x(t - tau) the ODE x' = (a + b) x, x = e^((a + b) t), on the same
+    compiled integrators, also beside members with tau > 0 in one ensemble."""
+    system = linear_delay()
+    solve(system, [1.0], (0.0, 0.2))
+    simulate_ensemble(system, [[1.0]], (0.0, 0.2), 0.01)
+    times = np.linspace(0.0, 2.0, 41)
+    with event.install_recorder("numba:compile") as recorder:
+        sol = solve(system.with_params(LinearDelayParams(tau=0.0)), [1.0], (0.0, 2.0), save_at=times,
+                    rtol=1e-12, atol=1e-13)
+        rows = np.array([LinearDelayParams(tau=tau).to_array() for tau in (0.0, 1.0)])
+        ens = simulate_ensemble(system, [[1.0]] * 2, (0.0, 2.0), 0.01, params=rows)
+    assert compilations(recorder) == 0
+    assert sol.ok and np.all(ens.status == 0)
+    assert np.max(np.abs(sol.x[:, 0] - np.exp(-1.5 * times))) < 1e-11
+    assert np.max(np.abs(ens.x[:, 0, 0] - np.exp(-1.5 * ens.t))) < 1e-9  # RK4 at 0.01 s: ~1e-10
+    assert np.max(np.abs(ens.x[:, 1, 0] - linear_delay_solution(ens.t, -0.5, -1.0, 1.0))) < 1e-9
+
+
 def test_bad_lags_and_kernels_name_the_field():
     with pytest.raises(ConfigError, match="tau"):
-        solve(linear_delay(LinearDelayParams(tau=0.0)), [1.0], (0.0, 1.0))
+        solve(linear_delay(LinearDelayParams(tau=-0.5)), [1.0], (0.0, 1.0))
     rows = np.array([LinearDelayParams(tau=tau).to_array() for tau in (1.0, -1.0)])
     with pytest.raises(ConfigError, match="tau"):
         simulate_ensemble(linear_delay(), [[1.0]] * 2, (0.0, 1.0), 0.01, params=rows)

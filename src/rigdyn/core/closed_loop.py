@@ -26,9 +26,11 @@ kernels see only their own slices, with the signatures
 The actuator delays the command by ``delay`` seconds (the command is evaluated on the delayed
 state, at the delayed time, so a controller switched on at t0 acts from t0 + delay), clips it to
 [floor, ceiling] and adds noise; the sensor quantises the measured state and adds noise. Whether the
-actuator delays at all is structure (an ``Actuator`` with ``delay > 0``); how long it delays is a
-parameter like the others (``"actuator.delay"``, read from ``p`` at run time), so every delay > 0
-runs on the same compiled loop and the members of an ensemble may differ in it. A
+actuator can delay is structure (a loop built with an ``Actuator`` of ``delay > 0``); how long it
+delays is a parameter like the others (``"actuator.delay"``, read from ``p`` at run time), so every
+delay, 0 included (the integrators then read the present state), runs on the same compiled loop and
+the members of an ensemble may differ in it. A loop built with ``delay = 0`` has no delay at all and
+is the cheaper one to run. A
 controller with ``sample_period > 0`` is a zero-order hold: the command is computed every sample
 and held in between (noise is drawn at samples only, from the member's random key).
 

@@ -21,8 +21,9 @@ delayed states (all 1-D float64 arrays):
 
 Lags are data: a constant lag names a field of the system's parameters (``Delay(0, lag="tau")``)
 and is read from ``p`` at run time, so a new lag value (a sweep over the delay, members with
-different delays in one ensemble) runs on the same compiled code. The integrators take the history
-length and the breaking points t0 + k lag from the values at each run.
+different delays in one ensemble) runs on the same compiled code. A lag of 0 reads the present
+state, so a delay switched off is a value too. The integrators take the history length and the
+breaking points t0 + k lag from the values at each run.
 
 A mode switch is a declared :class:`Guard` with a crossing direction and a reset, never an ``if``
 hidden inside a right-hand side.
@@ -200,7 +201,7 @@ class Delay:
     which the integrators append to ``p`` and read in the same way. Neither is compiled in: systems
     that differ only in their lag values share their compiled integrators. None means the lag varies
     and comes from ``System.lags``. Constant lags also give the integrators their breaking points
-    (t0 + k lag), where the solution's derivatives jump.
+    (t0 + k lag), where the solution's derivatives jump. A constant lag of 0 reads the present state.
     """
 
     state: int
@@ -276,8 +277,8 @@ class System:
         if self.delays and not constant and (self.lags is None or self.max_lag <= 0):
             raise ConfigError(f"{self.name}.lags", self.lags, "a lags kernel and max_lag > 0 for variable lags")
         for d in self.delays:
-            if d.lag is not None and not isinstance(d.lag, str) and not (math.isfinite(d.lag) and d.lag > 0):
-                raise ConfigError(f"delay {d.name or d.state}.lag", d.lag, "a parameter name or a number > 0 [s]")
+            if d.lag is not None and not isinstance(d.lag, str) and not (math.isfinite(d.lag) and d.lag >= 0):
+                raise ConfigError(f"delay {d.name or d.state}.lag", d.lag, "a parameter name or a number >= 0 [s]")
         self.lag_positions()  # an unknown parameter name fails here
         for m in self.modes:
             if m.reads_delays and not self.delays:

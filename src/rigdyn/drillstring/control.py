@@ -29,8 +29,8 @@ filtered (time constant tau), lowers the speed set-point so that the top yields 
 e = w_d - x1 - g_T (T_s - F), F' = (T_s - F) / tau, T = T_0 + k_p e + k_i I, I' = e.
 
 The three laws share one compiled controller (the law is a code in the parameter array), and the
-actuator delay is a parameter value, so every controller with any delay > 0 runs on the same compiled
-integrators (and every one without a delay on another).
+actuator delay is a parameter value, so every controller with any delay, 0 included, runs on the same
+compiled integrators.
 """
 
 from __future__ import annotations
@@ -295,9 +295,10 @@ def top_drive_controller() -> Controller:
 
 
 @functools.cache
-def _loop_structure(delayed: bool) -> System:
-    # whether the actuator delays is structure, how long it delays a parameter value: two loops in all
-    return closed_loop(two_dof(), top_drive_controller(), Actuator(delay=1.0 if delayed else 0.0))
+def _loop_structure() -> System:
+    # built with a delay, so that the delay is a parameter value, 0 included (the integrators read the
+    # present state for a lag of 0): one compiled loop for every delay
+    return closed_loop(two_dof(), top_drive_controller(), Actuator(delay=1.0))
 
 
 def drill_loop(plant: TwoDofParams, controller: TopDriveParams, *, delay: float = 0.0) -> System:
@@ -317,7 +318,7 @@ def drill_loop(plant: TwoDofParams, controller: TopDriveParams, *, delay: float 
     System
         States (top_speed, twist, bit_speed, controller_state_1..7); modes stick, slip; discrete
         state: the switching count; the delay is its parameter ``"actuator.delay"``. Every
-        controller with any delay > 0 shares the compiled integrators.
+        controller with any delay, 0 included, shares the compiled integrators.
     """
     if not isinstance(plant, TwoDofParams):
         raise ConfigError("plant", type(plant).__name__, "TwoDofParams")
@@ -326,7 +327,7 @@ def drill_loop(plant: TwoDofParams, controller: TopDriveParams, *, delay: float 
                           "SlidingModeParams, PISpeedParams or SoftTorqueParams")
     if not (math.isfinite(delay) and delay >= 0):
         raise ConfigError("delay", delay, "a finite delay >= 0 [s]")
-    loop = _loop_structure(delay > 0)
+    loop = _loop_structure()
     return loop.with_params(ClosedLoopParams(plant, controller, Actuator(delay=float(delay)), loop.params.sensor))
 
 

@@ -159,15 +159,15 @@ def lag_values(system: System, rows: np.ndarray) -> np.ndarray:
     Raises
     ------
     ConfigError
-        For a lag that is not a finite number > 0.
+        For a lag that is not a finite number >= 0 (0: the present state).
     """
     delays = [(d, j) for d, j in zip(system.delays, system.lag_positions()) if j >= 0]
     values = rows[:, [j for _, j in delays]]
     for k, (d, _) in enumerate(delays):
-        bad = ~(np.isfinite(values[:, k]) & (values[:, k] > 0))
+        bad = ~(np.isfinite(values[:, k]) & (values[:, k] >= 0))
         if np.any(bad):
             field = d.lag if isinstance(d.lag, str) else f"delay {d.name or d.state}.lag"
-            raise ConfigError(field, float(values[bad, k][0]), "a lag > 0 [s]")
+            raise ConfigError(field, float(values[bad, k][0]), "a lag >= 0 [s] (0: the present state)")
     return values
 
 

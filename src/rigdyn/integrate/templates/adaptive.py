@@ -19,7 +19,8 @@ firing side a nudge later (to second order), the guard has crossed twice within 
 time in its direction: a Zeno accumulation (a ball coming to rest) that the nudge cannot resolve,
 and the run ends with ``EVENT_CAP`` at the last resolved event instead of passing through the guard.
 
-Delays read a history of accepted steps (their dense-output polynomials); steps land on the
+Delays read a history of accepted steps (their dense-output polynomials), and a lag of 0 the present
+state (so one compiled system runs with or without its delay); steps land on the
 breaking points t0 + k lag of constant lags (``tstops``, from the run's lag values, which the
 compiled code reads from ``p``), where the solution's derivatives jump, and on the sample instants
 of the system's discrete update. The history reaches ``max_lag`` back, also from the run's values.
@@ -59,6 +60,9 @@ def delayed(t, y, z, p, t0, x0, hist, n_hist, w):
     for i in range(lagbuf.shape[0]):
         s = t - lagbuf[i]
         j = delay_states[i]
+        if lagbuf[i] == 0.0:  # a lag of 0 reads the present state
+            xd[i] = y[j]
+            continue
         if s <= t0 or n_hist == 0:
             if s != s_done:
                 history(s, t0, x0, p, hbuf)
@@ -226,7 +230,8 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
         if n_delays > 0:
             lags(t, x, z, p, w[2])
             for i in range(n_delays):
-                h = min(h, w[2][i])
+                if w[2][i] > 0.0:
+                    h = min(h, w[2][i])
         h = min(h, h_max)
         if t + h >= target - 1e-12 * max(1.0, abs(target)) or t + h > target:
             h = target - t
@@ -312,8 +317,9 @@ def solve(x, z, mode, p, key, t0, t1, rtol, atol, h_init, h_max, event_tol, save
                 if first >= 0:
                     break
         t_end = t_event if first >= 0 else t_new
-        # record the step (up to the event) in the delay history and the outputs
-        if n_delays > 0:
+        # record the step (up to the event) in the delay history (none is read when every lag is 0)
+        # and the outputs
+        if n_delays > 0 and max_lag > 0.0:
             if n_hist == hist[0].shape[0]:
                 hist, n_hist = grow(hist, n_hist, t, max_lag)
             hist[0][n_hist], hist[1][n_hist], hist[2][n_hist] = t, h, t_end

@@ -9,14 +9,14 @@ its value a nudge (1e-7 steps) later along the new motion, here from an RK4 sub-
 from there; a guard that crosses again in its direction within the nudge ends the member with
 ``EVENT_CAP``.
 Delayed states are read from a ring buffer of grid values and derivatives (cubic Hermite), which keeps
-RK4's fourth order when every lag is at least one step.
+RK4's fourth order when every lag is at least one step; a lag of 0 reads the present state.
 
 Work that gives nothing new is skipped, without changing what is computed:
 
 * the guards at the start of a step are those at the end of the previous one (same time, state,
   mode and discrete state), unless a sample has just changed the discrete state;
 * where the inputs read the state only through its delayed copies (``inputs_read_state`` False:
-  an actuator delay, a zero-order hold), they are computed once per time point: once for the two
+  an actuator delay, a zero-order hold) and no lag is 0, they are computed once per time point: once for the two
   mid-step stages, and the end-of-step inputs serve the guards there and the next step's first stage
   (the end time t_a + (t_b - t_a) may differ from t_b in the last bit);
 * where the inputs ignore the delayed states (``inputs_read_delays`` False), the delays are looked up
@@ -66,7 +66,9 @@ from rigdyn.integrate.numerics import (EVENT_WINDOW, MAX_EVENTS_PER_STEP, REDUCE
 #   g_a, g_b, armed: guards at the step's start (and scratch), at its end, and their armed signs
 #   arm_t: the time [s] from which a guard that has just fired is armed (-inf: at every step start)
 #   times: the times of the last EVENT_WINDOW events
-Work = namedtuple("Work", "u xd lag hist u_mid u_end ring_x ring_f k tmp fb xs xe g_a g_b armed arm_t times")
+#   inputs_once: [True] where the inputs are computed once per time point (see the module docstring)
+Work = namedtuple("Work", "u xd lag hist u_mid u_end ring_x ring_f k tmp fb xs xe g_a g_b armed arm_t times "
+                          "inputs_once")
 
 
 @jit
@@ -75,7 +77,7 @@ def new_work(nx, size):
     return Work(np.zeros(nu), np.zeros(nd), np.zeros(nd), np.zeros(nx), np.zeros(nu), np.zeros(nu),
                 np.zeros((size, nx)), np.zeros((size, nx)), np.empty((4, nx)), np.empty(nx), np.empty(nx),
                 np.empty(nx), np.empty(nx), np.empty(ng), np.empty(ng), np.full(ng, np.nan),
-                np.full(ng, -np.inf), np.full(EVENT_WINDOW, -np.inf))
+                np.full(ng, -np.inf), np.full(EVENT_WINDOW, -np.inf), np.zeros(1, dtype=np.bool_))
 
 
 @glue
@@ -140,6 +142,9 @@ def delayed_each(t, y, z, p, t0, h, x0, w, newest):
     for i in range(n_delays):
         s = t - w.lag[i]
         j = delay_states[i]
+        if w.lag[i] == 0.0:  # a lag of 0 reads the present state
+            w.xd[i] = y[j]
+            continue
         if s <= t0:
             history(s, t0, x0, p, w.hist)
             w.xd[i] = w.hist[j]
@@ -154,6 +159,10 @@ def delayed_each(t, y, z, p, t0, h, x0, w, newest):
 @glue
 def delayed_shared_lag(t, y, z, p, t0, h, x0, w, newest):
     """delayed_each() when every delay reads the one constant lag p[shared_lag_index]."""
+    if p[shared_lag_index] == 0.0:  # a lag of 0 reads the present state
+        for i in range(n_delays):
+            w.xd[i] = y[delay_states[i]]
+        return True
     return delayed_shared(t - p[shared_lag_index], t0, h, x0, p, w, newest)
 
 
@@ -202,7 +211,7 @@ def rk4(t, y, dt, z, p, mode, t0, h, x0, w, newest, out):
         for i in range(nx):
             w.tmp[i] = y[i] + c * dt * w.k[s - 1, i]
         u = w.u_end if s == 3 else w.u_mid
-        if s == 2 and not inputs_read_state:  # the inputs (and delays) at t + dt/2 are those of stage 1
+        if s == 2 and not inputs_read_state and w.inputs_once[0]:  # the inputs at t + dt/2: stage 1's
             rhs(t + c * dt, w.tmp, w.xd, u, p, mode, w.k[s])
         else:
             ok &= deriv(t + c * dt, w.tmp, z, p, mode, t0, h, x0, w, newest, u, w.k[s])
@@ -215,7 +224,7 @@ def rk4(t, y, dt, z, p, mode, t0, h, x0, w, newest, out):
 def guards_at_end(t, y, z, p, mode, t0, h, x0, w, newest, g):
     """Guards at the end of an RK4 step just taken to (t, y): its last inputs serve when they do
     not depend on the state."""
-    if inputs_read_state:
+    if inputs_read_state or not w.inputs_once[0]:
         guards_at(t, y, z, p, mode, t0, h, x0, w, newest, g)
     else:
         guard_conditions(t, y, w.u_end, z, p, mode, g)
@@ -430,6 +439,15 @@ def integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_
     # typed int64 from the start: a literal 0 would have numba compile take_event once for it too
     n_events = np.int64(0)
     status = Status.SUCCESS
+    # inputs that read the state through delayed copies only are computed once per time point, unless
+    # a lag is 0 (its delayed copy is the present state)
+    once = not inputs_read_state
+    if once and n_delays > 0:
+        lags(t0, x, z, p, w.lag)
+        for i in range(n_delays):
+            if w.lag[i] == 0.0:
+                once = False
+    w.inputs_once[0] = once
     # the ring row of step n (n % size) and the steps to the next save, counted rather than divided
     row, to_save = 0, 0
     reducing = table.shape[0] > 0
@@ -459,7 +477,7 @@ def integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_
         if sampling:
             ok = delayed(t, x, z, p, t0, h, x0, w, n)
             sample(n // sample_every, t, x, w.xd, z, p, key)
-        if n > 0 and not inputs_read_state and not sampling:
+        if n > 0 and not inputs_read_state and w.inputs_once[0] and not sampling:
             copy(w.u_end, w.u)  # the inputs (and w.xd) at t are the last step's end values
             rhs(t, x, w.xd, w.u, p, mode, w.k[0])
         else:
