@@ -184,11 +184,18 @@ def input_values(t, y, z, p, t0, h, x0, w, newest, u):
 
 
 @glue
-def deriv(t, y, z, p, mode, t0, h, x0, w, newest, u, out):
-    """The vector field at (t, y) into out, the inputs into u (the delayed states into w.xd, where
-    the inputs or the vector field read them); False as for delayed()."""
+def stage_inputs(t, y, z, p, t0, h, x0, w, newest, u):
+    """The inputs at (t, y) into u, the delayed states into w.xd where the inputs or the vector field
+    read them; False as for delayed()."""
     ok = delayed(t, y, z, p, t0, h, x0, w, newest) if inputs_read_delays or rhs_reads_delays else True
     inputs(t, y, w.xd, z, p, u)
+    return ok
+
+
+@glue
+def deriv(t, y, z, p, mode, t0, h, x0, w, newest, u, out):
+    """The vector field at (t, y) into out, with stage_inputs(); False as for delayed()."""
+    ok = stage_inputs(t, y, z, p, t0, h, x0, w, newest, u)
     rhs(t, y, w.xd, u, p, mode, out)
     return ok
 
@@ -203,7 +210,7 @@ def guards_at(t, y, z, p, mode, t0, h, x0, w, newest, g):
 def rk4(t, y, dt, z, p, mode, t0, h, x0, w, newest, out):
     """RK4 from (t, y) over dt with w.k[0] = f(t, y); the last stage's inputs stay in w.u_end."""
     # explicit loops: array expressions would allocate a temporary at every stage; one loop over
-    # the stages: the field is inlined once
+    # the stages, and one vector field call in it whatever the inputs: the field is inlined once
     nx = n_states  # a constant: LLVM unrolls and vectorises the loops over the state
     ok = True
     for s in range(1, 4):
@@ -211,10 +218,9 @@ def rk4(t, y, dt, z, p, mode, t0, h, x0, w, newest, out):
         for i in range(nx):
             w.tmp[i] = y[i] + c * dt * w.k[s - 1, i]
         u = w.u_end if s == 3 else w.u_mid
-        if s == 2 and not inputs_read_state and w.inputs_once[0]:  # the inputs at t + dt/2: stage 1's
-            rhs(t + c * dt, w.tmp, w.xd, u, p, mode, w.k[s])
-        else:
-            ok &= deriv(t + c * dt, w.tmp, z, p, mode, t0, h, x0, w, newest, u, w.k[s])
+        if not (s == 2 and not inputs_read_state and w.inputs_once[0]):  # else stage 1's serve at t + dt/2
+            ok &= stage_inputs(t + c * dt, w.tmp, z, p, t0, h, x0, w, newest, u)
+        rhs(t + c * dt, w.tmp, w.xd, u, p, mode, w.k[s])
     for i in range(nx):
         out[i] = y[i] + (dt / 6.0) * (w.k[0, i] + 2.0 * w.k[1, i] + 2.0 * w.k[2, i] + w.k[3, i])
     return ok
@@ -224,10 +230,11 @@ def rk4(t, y, dt, z, p, mode, t0, h, x0, w, newest, out):
 def guards_at_end(t, y, z, p, mode, t0, h, x0, w, newest, g):
     """Guards at the end of an RK4 step just taken to (t, y): its last inputs serve when they do
     not depend on the state."""
+    u = w.u_end
     if inputs_read_state or not w.inputs_once[0]:
-        guards_at(t, y, z, p, mode, t0, h, x0, w, newest, g)
-    else:
-        guard_conditions(t, y, w.u_end, z, p, mode, g)
+        input_values(t, y, z, p, t0, h, x0, w, newest, w.u)
+        u = w.u
+    guard_conditions(t, y, u, z, p, mode, g)
 
 
 @glue
@@ -479,9 +486,9 @@ def integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_
             sample(n // sample_every, t, x, w.xd, z, p, key)
         if n > 0 and not inputs_read_state and w.inputs_once[0] and not sampling:
             copy(w.u_end, w.u)  # the inputs (and w.xd) at t are the last step's end values
-            rhs(t, x, w.xd, w.u, p, mode, w.k[0])
         else:
-            ok &= deriv(t, x, z, p, mode, t0, h, x0, w, n, w.u, w.k[0])
+            ok &= stage_inputs(t, x, z, p, t0, h, x0, w, n, w.u)
+        rhs(t, x, w.xd, w.u, p, mode, w.k[0])
         for i in range(nx):
             w.ring_f[row, i] = w.k[0][i]
         if reducing:
