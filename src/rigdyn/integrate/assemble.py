@@ -46,6 +46,9 @@ from rigdyn.integrate.reducers import no_reducer
 # Decorators of the generated integrator modules (see the cost model in templates/fixed_step.py):
 # lean: compiled without reference counting (_nrt=False), so a call passes its arrays without the
 # atomic count updates that otherwise cost more than a stage's work; such code allocates nothing.
+# It is a call: forceinline=False is set, because numba gives a function that leaves it unset the
+# setting of the function it is first compiled from, so a lean function first reached from a glue
+# one was inlined at every call site (the adaptive engine's whole vector field at seven sites).
 # glue: the same, inlined by LLVM into its callers (forceinline): a call would copy every buffer's
 # descriptor. numba's own inline="always" inlined them too, but copied and typed each body again at
 # every call site, which made a module's compile about a quarter longer. A generated module is

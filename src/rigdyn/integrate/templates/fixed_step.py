@@ -46,9 +46,9 @@ events or time in modes; the trajectory is stored only when ``save_every`` > 0.
 # everything it runs after that is compiled without numba's reference counting (@lean, @glue): a
 # call otherwise increments and decrements the count of each array argument, atomic operations that
 # cost several times the arithmetic of a step. The small functions that pass the buffers around
-# (@glue) are inlined by LLVM into integrate(), since a call copies every buffer's descriptor; the
-# system's kernels are calls unless they declare forceinline (see rigdyn.core.system), which lets
-# LLVM inline them.
+# (@glue) are inlined by LLVM into integrate(), since a call copies every buffer's descriptor; a
+# system's kernel that leaves forceinline unset takes it from the glue function it is first compiled
+# from, and kernels declare it (see rigdyn.core.system) so that LLVM inlines them whatever the order.
 # ruff: noqa: F821
 
 from collections import namedtuple
