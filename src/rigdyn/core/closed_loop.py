@@ -181,10 +181,11 @@ LOOP_SOURCE = """
 # in rigdyn.integrate.assemble: a call then passes its arrays without atomic count updates, which
 # otherwise cost more than the loop's arithmetic; such code allocates nothing. The thin wrappers
 # around the controller's kernels (glue) are inlined by LLVM into the integrators (forceinline),
-# which then call the plant's and the controller's kernels directly. Neither is called from Python, so
-# neither gets the wrappers that would let it be (as in rigdyn.integrate.assemble).
+# which then call the plant's and the controller's kernels directly; lean sets forceinline=False, which
+# it would otherwise take from a glue caller (see rigdyn.integrate.assemble). Neither is called from
+# Python, so neither gets the wrappers that would let it be (as in rigdyn.integrate.assemble).
 lean = numba.njit(cache="__file__" in globals(), nogil=True, error_model="numpy", _nrt=False,
-                  no_cpython_wrapper=True, no_cfunc_wrapper=True)
+                  forceinline=False, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 glue = numba.njit(nogil=True, error_model="numpy", _nrt=False, forceinline=True, no_cpython_wrapper=True,
                   no_cfunc_wrapper=True)
 # sample() and history() allocate: they keep the reference counting even when called from lean code

@@ -38,9 +38,11 @@ from rigdyn.rotor.contact import contact_kinematics
 
 SEPARATION_RULES = {0.0: "free until the gap closes", 1.0: "contact while separating is inconsistent"}
 
-# The vector fields, guards and resets are inlined into the integrator at numba's level (inline="always"):
-# called as separately compiled functions, each of the ~12 calls per integration step cost more than the
-# small computation inside it, and the whole step took ~1.8 times as long. Inlining changes no result.
+# The vector fields, guards and resets are inlined into the integrator by LLVM (forceinline): called as
+# separately compiled functions, each of the ~12 calls per integration step cost more than the small
+# computation inside it, and the whole step took ~1.8 times as long. numba's own inline="always" did the
+# same but typed each body again at every call site (the rotor's integrator compiled in 9.7 s instead of
+# 7.7 s). Inlining changes no result.
 kernel = numba.njit(cache=True, forceinline=True)
 EXP_UNDERFLOW = 746.0  # exp(-x) rounds to 0.0 for x above about 745.2
 RELAXED_CLOCK = 1.0  # t_free [s] of a ring that has long relaxed (>= 1e4 time constants)
@@ -130,7 +132,9 @@ def _relax(s0, clock, k, c):
     if c == 0.0:
         return 0.0
     decay = clock * k / c
-    if decay > EXP_UNDERFLOW:  # exp(-decay) is 0.0: skip libm's underflow path (errno), 3 % of a sweep
+    # past EXP_UNDERFLOW exp(-decay) is 0.0: skip libm's underflow path (it sets errno), which took a
+    # third of a long free flight's integration
+    if decay > EXP_UNDERFLOW:
         return s0 * 0.0
     return s0 * math.exp(-decay)
 
