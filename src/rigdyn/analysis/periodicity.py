@@ -98,14 +98,16 @@ def classify_period(
         if not (isinstance(j, (int, np.integer)) and -x.shape[1] <= j < x.shape[1]):
             raise ConfigError("angles", list(angles), f"indices of components 0..{x.shape[1] - 1}")
         is_angle[j] = True
-    tolerance = atol + rtol * np.where(is_angle, np.pi, np.abs(x))
+    # (sweeps classify thousands of times: no work without angles, and one tolerance without rtol,
+    # where the largest ratio is the largest difference over atol, to the last bit)
+    tolerance = atol + rtol * np.where(is_angle, np.pi, np.abs(x)) if rtol > 0 else None
     wrap = is_angle.any()
     residuals = []
-    for n in range(1, max_period + 1):  # (sweeps classify thousands of times: no work without angles)
+    for n in range(1, max_period + 1):
         difference = np.abs(x[n:] - x[:-n])
         if wrap:
             difference[:, is_angle] = np.abs(((x[n:, is_angle] - x[:-n, is_angle]) + np.pi) % (2 * np.pi) - np.pi)
-        residuals.append(float(np.max(difference / tolerance[:-n])))
+        residuals.append(float(np.max(difference / tolerance[:-n])) if rtol > 0 else float(np.max(difference)) / atol)
     fitting = [n for n, r in enumerate(residuals, start=1) if r <= 1]
     period = fitting[0] if fitting else UNCLASSIFIED
     residual = residuals[period - 1] if fitting else min(residuals)

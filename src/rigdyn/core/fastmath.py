@@ -29,7 +29,7 @@ _C = (1.0 / 2432902008176640000.0, -1.0 / 6402373705728000.0, 1.0 / 209227898880
       1.0 / 24.0, -1.0 / 2.0)
 
 
-@numba.njit(cache=True, inline="always", fastmath={"contract"})
+@numba.njit(cache=True, forceinline=True, fastmath={"contract"})
 def _reduce(x):
     k = np.floor(x * _INV_PI + 0.5)
     r = ((x - k * _PI_1) - k * _PI_2) - k * _PI_3
@@ -38,7 +38,7 @@ def _reduce(x):
     return r, sign
 
 
-@numba.njit(cache=True, inline="always", fastmath={"contract"})
+@numba.njit(cache=True, forceinline=True, fastmath={"contract"})
 def vsin(x):
     """sin(x) [x in rad], vectorisable."""
     r, sign = _reduce(x)
@@ -49,7 +49,7 @@ def vsin(x):
     return sign * (r - r * r2 * p)
 
 
-@numba.njit(cache=True, inline="always", fastmath={"contract"})
+@numba.njit(cache=True, forceinline=True, fastmath={"contract"})
 def vcos(x):
     """cos(x) [x in rad], vectorisable."""
     r, sign = _reduce(x)

@@ -109,7 +109,8 @@ def solve(
     p = system.run_params(system.params.to_array()[None, :])
     lags = lag_values(system, p)
     # the breaking points of this run's constant lags, where the solution's derivatives jump
-    breaks = [t0 + k * lag for lag in np.unique(lags) for k in range(1, BREAKING_POINT_ORDER + 1)]
+    unique_lags = np.unique(lags) if lags.size else ()
+    breaks = [t0 + k * lag for lag in unique_lags for k in range(1, BREAKING_POINT_ORDER + 1)]
     stops = [s for s in [*breaks, *map(float, tstops)] if t0 < s < t1]
     stops = np.unique(stops) if stops else np.empty(0)
     nz = len(system.discrete)
@@ -119,8 +120,9 @@ def solve(
     mode = system.mode_index(mode0) if mode0 else 0
     key = member_keys(0 if seed is None else seed, [member])[0]
     nx = system.n_states
-    out_x = np.full((save.shape[0], nx), np.nan)
-    out_mode = np.full(save.shape[0], -1, dtype=np.int64)
+    # written up to the last point reached; the Solution keeps those rows only
+    out_x = np.empty((save.shape[0], nx))
+    out_mode = np.empty(save.shape[0], dtype=np.int64)
     ev_t, ev_k, ev_m, ev_xb, ev_xa = _event_log(int(max_events), nx)
     args = (x, z, mode, p[0], key, t0, t1, rtol, atol, float(first_step), float(max_step), event_tol, save, stops,
             float(system.sample_period), history_span(system, lags), int(max_steps), float(max_event_rate), out_x,

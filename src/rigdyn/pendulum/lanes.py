@@ -40,9 +40,11 @@ LANES = 16  # members per vector block: two AVX-512 or four AVX2 registers of do
 # loop ran 2.8 times slower that way, with the same numbers.
 RENORMALISE_EVERY = 512  # steps between phasor renormalisations (|z| drifts ~1 ulp per step)
 FAST = {"contract"}  # FMA contraction only, as in rigdyn.waves.phasor: no reassociation
+# The step helpers below are inlined by LLVM (forceinline): numba's inline="always" gave the same code
+# but typed each body again at every call site (_strobe_block compiled in 3.0 s instead of 1.1 s).
 
 
-@numba.njit(cache=True, fastmath=FAST, inline="always")
+@numba.njit(cache=True, fastmath=FAST, forceinline=True)
 def advance_forcing(c, s, amp2, rc, rs, f0, fh, f1):
     """1 + y'' at tau, tau + h/2, tau + h into f0, fh, f1 for the c.shape[1] phasor columns, and the
     phasors rotated twice (to tau + h)."""
@@ -66,7 +68,7 @@ def advance_forcing(c, s, amp2, rc, rs, f0, fh, f1):
             s[k, j] = sn
 
 
-@numba.njit(cache=True, fastmath=FAST, inline="always")
+@numba.njit(cache=True, fastmath=FAST, forceinline=True)
 def rk4_lane(x, v, u, gamma, h, f0, fh, f1):
     """One RK4 step of theta'' = u - gamma theta' - f sin theta from (x, v), with f = 1 + y'' = f0, fh,
     f1 at the step's start, middle and end; returns the new (theta, theta')."""
@@ -85,7 +87,7 @@ def rk4_lane(x, v, u, gamma, h, f0, fh, f1):
     return x + sixth * (v + 2.0 * v2 + 2.0 * v3 + v4), v + sixth * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
 
 
-@numba.njit(cache=True, fastmath=FAST, inline="always")
+@numba.njit(cache=True, fastmath=FAST, forceinline=True)
 def step_lanes(th, om, u, c, s, amp2, rc, rs, gamma, h, f0, fh, f1):
     """One RK4 step of every lane, each lane with its own phasors (c, s of shape (r, LANES))."""
     advance_forcing(c, s, amp2, rc, rs, f0, fh, f1)
@@ -93,7 +95,7 @@ def step_lanes(th, om, u, c, s, amp2, rc, rs, gamma, h, f0, fh, f1):
         th[j], om[j] = rk4_lane(th[j], om[j], u[j], gamma, h, f0[j], fh[j], f1[j])
 
 
-@numba.njit(cache=True, fastmath=FAST, inline="always")
+@numba.njit(cache=True, fastmath=FAST, forceinline=True)
 def step_lanes_shared(th, om, u, c, s, amp2, rc, rs, gamma, h, f0, fh, f1):
     """One RK4 step of every lane under one forcing (c, s of shape (r, 1)): the phasors are rotated
     once for the block, with the same arithmetic as per lane, so the numbers are the same."""
