@@ -807,17 +807,20 @@ def _assemble(system, parameter, unit, direction, options, observables, values, 
         observables=tuple(variables))
 
 
-def _check_values(values) -> np.ndarray:
+def _checked(system: System, parameter: str, values, frequency, options, n_ranges, lead_in, workers):
+    """A sweep's values (array), forcing frequency and options, checked (ConfigError naming the
+    argument otherwise)."""
     v = np.asarray(values, dtype=float).ravel()
     if v.size < 1 or not np.all(np.isfinite(v)):
         raise ConfigError("values", values, "at least one finite parameter value")
-    return v
-
-
-def _check_split(n_ranges, lead_in, workers):
     for name, value, low in (("n_ranges", n_ranges, 1), ("lead_in", lead_in, 0), ("workers", workers, 1)):
         if int(value) != value or value < low:
             raise ConfigError(name, value, f"an integer >= {low}")
+    if parameter not in system.params.names():
+        raise ConfigError("parameter", parameter, f"one of {', '.join(system.params.names())}")
+    options = options or SweepOptions()
+    _classify_indices(system, options)
+    return v, parameter if frequency is None else frequency, options
 
 
 def sweep(system: System, parameter: str, values, seed, *, frequency: str | Callable | None = None,
@@ -855,13 +858,7 @@ def sweep(system: System, parameter: str, values, seed, *, frequency: str | Call
     -------
     SweepResult
     """
-    values = _check_values(values)
-    _check_split(n_ranges, lead_in, workers)
-    options = options or SweepOptions()
-    if parameter not in system.params.names():
-        raise ConfigError("parameter", parameter, f"one of {', '.join(system.params.names())}")
-    frequency = parameter if frequency is None else frequency
-    _classify_indices(system, options)
+    values, frequency, options = _checked(system, parameter, values, frequency, options, n_ranges, lead_in, workers)
     tasks = _tasks(system, parameter, values, seed, frequency, options, observables, mode0, z0, n_ranges, lead_in)
     ranges = _execute(tasks, workers)
     direction = "up" if values.size > 1 and np.all(np.diff(values) > 0) else (
@@ -878,14 +875,9 @@ def sweep_up_down(system: System, parameter: str, values, seed, *, frequency: st
     ``values`` are sorted ascending for the upward sweep and descending for the downward one; each
     direction is split into ``n_ranges`` ranges (see :func:`sweep`). Returns ``(up, down)``.
     """
-    up = np.sort(_check_values(values))
+    values, frequency, options = _checked(system, parameter, values, frequency, options, n_ranges, lead_in, workers)
+    up = np.sort(values)
     down = up[::-1].copy()
-    _check_split(n_ranges, lead_in, workers)
-    options = options or SweepOptions()
-    if parameter not in system.params.names():
-        raise ConfigError("parameter", parameter, f"one of {', '.join(system.params.names())}")
-    frequency = parameter if frequency is None else frequency
-    _classify_indices(system, options)
     common = (seed, frequency, options, observables, mode0, z0, n_ranges, lead_in)
     t_up = _tasks(system, parameter, up, *common)
     t_down = _tasks(system, parameter, down, *common)

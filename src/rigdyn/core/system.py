@@ -34,10 +34,11 @@ arithmetic), and numba compiles a callee with its caller's setting. A kernel tha
 declares ``numba.njit(_nrt=True)``.
 
 A kernel that runs at every stage (a vector field, an input law, a guard) is fastest declared
-``numba.njit(_nrt=False, forceinline=True)``: LLVM then inlines it into the integrator's loop, where a
-call passes the descriptor of every array argument (seven numbers each). On the drill string's
-delayed sliding-mode loop this makes the ensemble engine 1.8 times as fast, at no extra compile
-time; numba's own ``inline="always"`` inlines as well but at three times the compile time.
+``numba.njit(_nrt=False, forceinline=True)`` (``stage_kernel`` here, with ``cache=True``): LLVM
+then inlines it into the integrator's loop, where a call passes the descriptor of every array
+argument (seven numbers each). On the drill string's delayed sliding-mode loop this makes the
+ensemble engine 1.8 times as fast, at no extra compile time; numba's own ``inline="always"``
+inlines as well but at three times the compile time.
 """
 
 from __future__ import annotations
@@ -53,6 +54,11 @@ import numpy as np
 from rigdyn.errors import ConfigError
 
 Kernel = Callable[..., Any]  # a numba-compiled function (CPUDispatcher)
+
+# The decorator of a kernel that runs at every stage, with the options the docstring recommends
+# (cached on disk, no reference counting, inlined by LLVM): the rigs' vector fields, guards and input
+# laws are declared with it.
+stage_kernel = numba.njit(cache=True, _nrt=False, forceinline=True)
 
 
 # Defaults of the optional kernels of a System.

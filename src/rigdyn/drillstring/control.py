@@ -44,7 +44,7 @@ import numba
 import numpy as np
 
 from rigdyn.core.closed_loop import Actuator, ClosedLoopParams, Controller, closed_loop
-from rigdyn.core.system import Guard, Params, System, Variable
+from rigdyn.core.system import Guard, Params, System, Variable, stage_kernel
 from rigdyn.drillstring.models import TwoDofParams, two_dof
 from rigdyn.errors import ConfigError
 
@@ -173,13 +173,11 @@ class SoftTorqueParams(TopDriveParams):
 
 
 # ---- kernels (pc in the shared layout) -----------------------------------------------------------
-# The command, the derivative and the switching guard run at every integrator stage. _nrt=False
-# compiles them without reference counting: a call from the integrators then passes its arrays
-# without the atomic count updates that cost more than these kernels compute; forceinline lets LLVM
-# inline them into the integrators' loops (see core.system). They allocate nothing; the restart runs
-# only at switchings and keeps numba's defaults.
+# The command, the derivative and the switching guard run at every integrator stage: stage kernels
+# (core.system), compiled without reference counting and inlined by LLVM into the integrators' loops.
+# They allocate nothing; the restart runs only at switchings and keeps numba's defaults.
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def controller_on(t, pc):
     """True while t lies in one of the windows [on_i, off_i)."""
     for i in range(MAX_WINDOWS):
@@ -188,7 +186,7 @@ def controller_on(t, pc):
     return False
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def _sliding_mode(y, xc, pc):
     wd, lam = pc[_WD], pc[_G]
     c, ct, k, jt = pc[_G + 1], pc[_G + 2], pc[_G + 3], pc[_G + 4]
@@ -206,18 +204,18 @@ def _sliding_mode(y, xc, pc):
     return t_eq + t_sw
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def _string_torque_estimate(y, k_hat, c_hat):
     return k_hat * y[1] + c_hat * (y[0] - y[2])
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def _soft_torque_error(y, xc, pc):
     t_string = _string_torque_estimate(y, pc[_G + 4], pc[_G + 5])
     return pc[_WD] - y[0] - pc[_G + 2] * (t_string - xc[1])
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def top_drive_command(t, y, yd, xc, zc, pc, out):
     law = int(pc[_LAW])
     if not controller_on(t, pc):
@@ -231,7 +229,7 @@ def top_drive_command(t, y, yd, xc, zc, pc, out):
     out[0] = min(max(torque, pc[_FLOOR]), pc[_CEIL])
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def top_drive_derivative(t, y, xc, pc, dxc):
     for i in range(dxc.shape[0]):
         dxc[i] = 0.0
@@ -255,7 +253,7 @@ def top_drive_derivative(t, y, xc, pc, dxc):
         dxc[1] = (_string_torque_estimate(y, pc[_G + 4], pc[_G + 5]) - xc[1]) / pc[_G + 3]
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def _next_switch(t, y, xc, zc, pc):
     """t minus the next switching time; zc[0] counts the switchings so far (even: off)."""
     n = int(zc[0])

@@ -33,7 +33,7 @@ from typing import ClassVar
 import numba
 import numpy as np
 
-from rigdyn.core.system import Guard, Mode, Params, System, Variable
+from rigdyn.core.system import Guard, Mode, Params, System, Variable, stage_kernel
 from rigdyn.drillstring.torque import LAW_FIELDS, TorqueLaw, breakaway_kernel, slip_kernel
 from rigdyn.errors import ConfigError
 
@@ -111,38 +111,36 @@ class TwoDofParams(BitRockFields):
 
 
 # ---- 1-DOF kernels: p = [law(6) | J, c, k, w_t, A_p, w_p, theta_p] ------------------------------
-# The vector fields and guards run at every integrator stage. _nrt=False compiles them without
-# reference counting: a call from the integrators then passes its arrays without the atomic count
-# updates that cost more than these kernels compute; forceinline lets LLVM inline them into the
-# integrators' loops, where a call would pass every array's descriptor (see core.system). They
-# allocate nothing; the resets run only at events and keep numba's defaults.
+# The vector fields and guards run at every integrator stage: stage kernels (core.system), compiled
+# without reference counting and inlined by LLVM into the integrators' loops. They allocate nothing;
+# the resets run only at events and keep numba's defaults.
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def one_dof_top_speed(t, p):
     """Prescribed top speed w_t + A_p sin(w_p t + theta_p) [rad/s] (Eq. 4.3)."""
     return p[9] + p[10] * math.sin(p[11] * t + p[12])
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def _one_dof_string_torque(t, x, p):
     """T_st = c (w_top - w_b) + k twist [N m] (Eq. 4.8, the sinusoid once)."""
     return p[7] * (one_dof_top_speed(t, p) - x[1]) + p[8] * x[0]
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def one_dof_slip(t, x, u, p, dx):
     w_top = one_dof_top_speed(t, p)
     dx[0] = w_top - x[1]
     dx[1] = (p[7] * (w_top - x[1]) + p[8] * x[0] - slip_kernel(x[1], p)) / p[6]
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def one_dof_stick(t, x, u, p, dx):
     dx[0] = one_dof_top_speed(t, p)
     dx[1] = 0.0
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def one_dof_breakaway(t, x, u, z, p):
     return _one_dof_string_torque(t, x, p) - breakaway_kernel(p)
 
@@ -156,31 +154,31 @@ def one_dof_stop(t, x, u, z, p):
 
 # ---- 2-DOF kernels: p = [law(6) | J_t, c_t, J, c, k] -----------------------------------------------
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def _two_dof_string_torque(x, p):
     """T_st = c (w_t - w_b) + k twist [N m] (Eq. 4.18 with w_b = 0)."""
     return p[9] * (x[0] - x[2]) + p[10] * x[1]
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def _two_dof_top(x, u, p, dx):
     dx[0] = (u[0] - (p[7] + p[9]) * x[0] + p[9] * x[2] - p[10] * x[1]) / p[6]
     dx[1] = x[0] - x[2]
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def two_dof_slip(t, x, u, p, dx):
     _two_dof_top(x, u, p, dx)
     dx[2] = (_two_dof_string_torque(x, p) - slip_kernel(x[2], p)) / p[8]
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def two_dof_stick(t, x, u, p, dx):
     _two_dof_top(x, u, p, dx)
     dx[2] = 0.0
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def two_dof_breakaway(t, x, u, z, p):
     return _two_dof_string_torque(x, p) - breakaway_kernel(p)
 
@@ -192,12 +190,12 @@ def two_dof_stop(t, x, u, z, p):
     return 0 if _two_dof_string_torque(x, p) < breakaway_kernel(p) else 1
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def _bit_speed_1(t, x, u, z, p):
     return x[1]
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def _bit_speed_2(t, x, u, z, p):
     return x[2]
 

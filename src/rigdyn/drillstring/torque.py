@@ -29,6 +29,7 @@ from typing import Literal
 import numba
 import numpy as np
 
+from rigdyn.core.system import stage_kernel
 from rigdyn.errors import ConfigError
 
 SpeedUnit = Literal["rad/s", "rpm"]
@@ -41,7 +42,7 @@ _SERIES_TERMS = 22  # x^n / (n! (n + 3)) < 1e-22 for n = 22, |x| < 1
 _SERIES = tuple((-1) ** n / (math.factorial(n) * (n + 3)) if n <= _SERIES_TERMS else 0.0 for n in range(24))
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def _decay_series(x):
     """The series of g(x) by four interleaved Horner chains in x^4.
 
@@ -60,7 +61,7 @@ def _decay_series(x):
     return (a0 + x * a1) + x2 * (a2 + x * a3)
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def decay_shape(x):
     """g(x) = (2 - e^{-x}(x^2 + 2x + 2)) / x^3 [1], with the series below SERIES_THRESHOLD."""
     if abs(x) < SERIES_THRESHOLD:
@@ -68,13 +69,13 @@ def decay_shape(x):
     return (2.0 - math.exp(-x) * (x * x + 2.0 * x + 2.0)) / (x * x * x)
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def breakaway_kernel(p):
     """T_cf [N m] from a parameter array whose first fields are the law's (see LAW_FIELDS)."""
     return (2.0 / 3.0) * p[1] * p[0]
 
 
-@numba.njit(cache=True, _nrt=False, forceinline=True)
+@stage_kernel
 def slip_kernel(w, p):
     """T_dr(w) [N m] for the bit speed w [rad/s]; p as in :func:`breakaway_kernel`."""
     v = w * p[5]  # speed in the unit of the parameters
@@ -496,7 +497,7 @@ def identify_torque_law(records, *, law_speed_unit: SpeedUnit, tob_sigma: float 
     if tob_sigma is not None and not (math.isfinite(tob_sigma) and tob_sigma > 0):
         raise ConfigError("tob_sigma", tob_sigma, "a standard deviation > 0 [N m]")
     stems = [r.attrs.get("file", f"record {i + 1}").rsplit(".", 1)[0] for i, r in enumerate(records)]
-    names, values, units, blocks, warnings_, fits, levels, bounds_lo = [], [], [], [], [], [], [], []
+    names, values, units, blocks, warnings_, fits, levels = [], [], [], [], [], [], []
     row_data = {k: [] for k in ("bit_speed", "wob", "tob", "model", "level")}
     wanted = None if levels_kn is None else [1000.0 * float(v) for v in levels_kn]
     matched = set()

@@ -32,18 +32,17 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from rigdyn.core.system import Guard, Mode, Params, System, Variable
+from rigdyn.core.system import Guard, Mode, Params, System, Variable, stage_kernel
 from rigdyn.errors import ConfigError
 from rigdyn.rotor.contact import contact_kinematics
 
 SEPARATION_RULES = {0.0: "free until the gap closes", 1.0: "contact while separating is inconsistent"}
 
-# The vector fields, guards and resets are inlined into the integrator by LLVM (forceinline): called as
-# separately compiled functions, each of the ~12 calls per integration step cost more than the small
-# computation inside it, and the whole step took ~1.8 times as long. numba's own inline="always" did the
-# same but typed each body again at every call site (the rotor's integrator compiled in 9.7 s instead of
-# 7.7 s). Inlining changes no result.
-kernel = numba.njit(cache=True, forceinline=True)
+# The vector fields, guards and resets are stage kernels (core.system), inlined into the integrator by
+# LLVM: called as separately compiled functions, each of the ~12 calls per integration step cost more
+# than the small computation inside it, and the whole step took ~1.8 times as long. numba's own
+# inline="always" did the same but typed each body again at every call site (the rotor's integrator
+# compiled in 9.7 s instead of 7.7 s). Inlining changes no result.
 EXP_UNDERFLOW = 746.0  # exp(-x) rounds to 0.0 for x above about 745.2
 RELAXED_CLOCK = 1.0  # t_free [s] of a ring that has long relaxed (>= 1e4 time constants)
 
@@ -109,11 +108,11 @@ class RotorParams(Params):
 K_R, C_RX, C_RY, K_SX, K_SY, C_SX, C_SY, MASS, M_UNB, RHO, GAMMA, EPS_X, EPS_Y, OMEGA, PHI0, RULE = range(16)
 
 
-@kernel
+@stage_kernel
 def _rotor_acceleration(t, x, p, fx, fy, dx):
     """Rotor part of Eqs 5.1/5.2 with the contact force (fx, fy) [N] on the left-hand side.
 
-    Like every ``@kernel`` here it is inlined into its callers. (rigdyn.core.codegen names the compiled
+    Like every stage kernel here it is inlined into its callers. (rigdyn.core.codegen names the compiled
     integrator after the kernels' code, not their numba options: this docstring changed with the
     inlining so that integrators cached before it are not reused.)
     """
@@ -126,7 +125,7 @@ def _rotor_acceleration(t, x, p, fx, fy, dx):
     dx[3] = (f * math.sin(phase) - p[C_RY] * x[3] - p[K_R] * (x[1] - p[EPS_Y]) - fy) / p[MASS]
 
 
-@kernel
+@stage_kernel
 def _relax(s0, clock, k, c):
     """Free ring coordinate after relaxing for ``clock`` seconds from s0 [m]: k s + c s' = 0."""
     if c == 0.0:
@@ -139,13 +138,13 @@ def _relax(s0, clock, k, c):
     return s0 * math.exp(-decay)
 
 
-@kernel
+@stage_kernel
 def free_ring_position(x, p):
     """The relaxing ring's centre [m] in free flight."""
     return _relax(x[4], x[6], p[K_SX], p[C_SX]), _relax(x[5], x[6], p[K_SY], p[C_SY])
 
 
-@kernel
+@stage_kernel
 def free_rhs(t, x, u, p, dx):
     """Eq. 5.1: rotor free; ring states hold the separation point, the clock runs."""
     _rotor_acceleration(t, x, p, 0.0, 0.0, dx)
@@ -154,7 +153,7 @@ def free_rhs(t, x, u, p, dx):
     dx[6] = 1.0
 
 
-@kernel
+@stage_kernel
 def contact_rhs(t, x, u, p, dx):
     """Eq. 5.2: rotor pushed by the normal force; ring on the energy-minimising point (NaN on failure)."""
     xs, ys, vxs, vys, fn, nx, ny, status = contact_kinematics(
@@ -169,7 +168,7 @@ def contact_rhs(t, x, u, p, dx):
     dx[6] = 0.0
 
 
-@kernel
+@stage_kernel
 def gap_function(t, x, u, z, p):
     """Eq. 5.4's D = |r - s|^2 - gamma^2 [m^2] in free flight, exactly 0 at a separation instant.
 
@@ -183,7 +182,7 @@ def gap_function(t, x, u, z, p):
     return (x[0] - xs) ** 2 + (x[1] - ys) ** 2 - p[GAMMA] * p[GAMMA]
 
 
-@kernel
+@stage_kernel
 def impact(t, x, u, z, p):
     """Contact starts: the ring jumps to the energy-minimising point (rotor state continuous).
 
@@ -204,7 +203,7 @@ def impact(t, x, u, z, p):
     return 1
 
 
-@kernel
+@stage_kernel
 def free_gap_rate_force(x, p, xs, ys, vxs, vys, nx, ny):
     """c_min <N, s'_contact - s'_free> [N]: positive when a separated ring would move into the rotor."""
     vfx = -xs * p[K_SX] / p[C_SX] if p[C_SX] > 0.0 else -math.inf * xs
@@ -212,7 +211,7 @@ def free_gap_rate_force(x, p, xs, ys, vxs, vys, nx, ny):
     return min(p[C_SX], p[C_SY]) * ((vxs - vfx) * nx + (vys - vfy) * ny)
 
 
-@kernel
+@stage_kernel
 def separation_condition(t, x, u, z, p):
     """Eq. 5.5's normal force <F_s, N> [N] (rule 0), or max(force, gap-rate force) (rule 1)."""
     xs, ys, vxs, vys, fn, nx, ny, status = contact_kinematics(
@@ -224,7 +223,7 @@ def separation_condition(t, x, u, z, p):
     return fn
 
 
-@kernel
+@stage_kernel
 def separation(t, x, u, z, p):
     """Contact ends: the ring starts relaxing from where it is (the energy-minimising point)."""
     xs, ys, vxs, vys, fn, nx, ny, status = contact_kinematics(

@@ -32,11 +32,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rigdyn.core.system import Guard, Mode, System, Variable
+from rigdyn.core.system import Guard, Mode, System, Variable, stage_kernel
 from rigdyn.errors import ConfigError
 from rigdyn.integrate.solution import Solution
 from rigdyn.integrate.solve import solve
-from rigdyn.rotor.model import (STATES, RotorParams, contact_rhs, free_rhs, gap_function, impact, kernel,
+from rigdyn.rotor.model import (STATES, RotorParams, contact_rhs, free_rhs, gap_function, impact,
                                 separation, separation_condition)
 
 N = len(STATES)  # states of one copy
@@ -77,78 +77,78 @@ class TwinParams(RotorParams):
 D0 = len(dataclasses.fields(RotorParams))  # index of d0 in TwinParams().to_array(); the weights follow
 
 
-@kernel
+@stage_kernel
 def _rhs_free_free(t, x, u, p, dx):
     free_rhs(t, x[:N], u, p, dx[:N])
     free_rhs(t, x[N:], u, p, dx[N:])
 
 
-@kernel
+@stage_kernel
 def _rhs_free_contact(t, x, u, p, dx):
     free_rhs(t, x[:N], u, p, dx[:N])
     contact_rhs(t, x[N:], u, p, dx[N:])
 
 
-@kernel
+@stage_kernel
 def _rhs_contact_free(t, x, u, p, dx):
     contact_rhs(t, x[:N], u, p, dx[:N])
     free_rhs(t, x[N:], u, p, dx[N:])
 
 
-@kernel
+@stage_kernel
 def _rhs_contact_contact(t, x, u, p, dx):
     contact_rhs(t, x[:N], u, p, dx[:N])
     contact_rhs(t, x[N:], u, p, dx[N:])
 
 
-@kernel
+@stage_kernel
 def _gap_a(t, x, u, z, p):
     return gap_function(t, x[:N], u, z, p)
 
 
-@kernel
+@stage_kernel
 def _gap_b(t, x, u, z, p):
     return gap_function(t, x[N:], u, z, p)
 
 
-@kernel
+@stage_kernel
 def _separation_condition_a(t, x, u, z, p):
     return separation_condition(t, x[:N], u, z, p)
 
 
-@kernel
+@stage_kernel
 def _separation_condition_b(t, x, u, z, p):
     return separation_condition(t, x[N:], u, z, p)
 
 
 # The resets return the index into MODES of the pair after the jump (2 * mode_a + mode_b).
-@kernel
+@stage_kernel
 def _impact_a(t, x, u, z, p):
     z[MODE_A] = impact(t, x[:N], u, z, p)  # the rotor's reset says free (0) or contact (1)
     return 2 * int(z[MODE_A]) + int(z[MODE_B])
 
 
-@kernel
+@stage_kernel
 def _impact_b(t, x, u, z, p):
     z[MODE_B] = impact(t, x[N:], u, z, p)
     return 2 * int(z[MODE_A]) + int(z[MODE_B])
 
 
-@kernel
+@stage_kernel
 def _separation_a(t, x, u, z, p):
     separation(t, x[:N], u, z, p)
     z[MODE_A] = FREE
     return 2 * int(z[MODE_A]) + int(z[MODE_B])
 
 
-@kernel
+@stage_kernel
 def _separation_b(t, x, u, z, p):
     separation(t, x[N:], u, z, p)
     z[MODE_B] = FREE
     return 2 * int(z[MODE_A]) + int(z[MODE_B])
 
 
-@kernel
+@stage_kernel
 def _renormalise(k, t, x, xd, z, p, key):
     """Benettin step at the end of forcing period k: log of the growth, copy b back to distance d0."""
     if k == 0:  # the integrator's call at the start time: nothing has been integrated yet
@@ -170,7 +170,7 @@ def _renormalise(k, t, x, xd, z, p, key):
             x[N + i] = x[i] + (d0 / d) * (x[N + i] - x[i])
 
 
-@kernel
+@stage_kernel
 def _displace(x, p, d0):
     """Copy b = copy a moved by d0 along the diagonal of the measured (weighted) states."""
     measured = 0

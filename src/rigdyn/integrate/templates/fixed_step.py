@@ -207,6 +207,13 @@ def guards_at(t, y, z, p, mode, t0, h, x0, w, newest, g):
 
 
 @glue
+def inputs_once(w):
+    """Whether this member's inputs are computed once per time point (see the module docstring):
+    the constant lets LLVM drop the test where the inputs read the state."""
+    return not inputs_read_state and w.inputs_once[0]
+
+
+@glue
 def rk4(t, y, dt, z, p, mode, t0, h, x0, w, newest, out):
     """RK4 from (t, y) over dt with w.k[0] = f(t, y); the last stage's inputs stay in w.u_end."""
     # explicit loops: array expressions would allocate a temporary at every stage; one loop over
@@ -218,7 +225,7 @@ def rk4(t, y, dt, z, p, mode, t0, h, x0, w, newest, out):
         for i in range(nx):
             w.tmp[i] = y[i] + c * dt * w.k[s - 1, i]
         u = w.u_end if s == 3 else w.u_mid
-        if not (s == 2 and not inputs_read_state and w.inputs_once[0]):  # else stage 1's serve at t + dt/2
+        if not (s == 2 and inputs_once(w)):  # else stage 1's serve at t + dt/2
             ok &= stage_inputs(t + c * dt, w.tmp, z, p, t0, h, x0, w, newest, u)
         rhs(t + c * dt, w.tmp, w.xd, u, p, mode, w.k[s])
     for i in range(nx):
@@ -231,7 +238,7 @@ def guards_at_end(t, y, z, p, mode, t0, h, x0, w, newest, g):
     """Guards at the end of an RK4 step just taken to (t, y): its last inputs serve when they do
     not depend on the state."""
     u = w.u_end
-    if inputs_read_state or not w.inputs_once[0]:
+    if not inputs_once(w):
         input_values(t, y, z, p, t0, h, x0, w, newest, w.u)
         u = w.u
     guard_conditions(t, y, u, z, p, mode, g)
@@ -484,7 +491,7 @@ def integrate(x, z, mode, p, key, t0, h, n_steps, save_every, sample_every, max_
         if sampling:
             ok = delayed(t, x, z, p, t0, h, x0, w, n)
             sample(n // sample_every, t, x, w.xd, z, p, key)
-        if n > 0 and not inputs_read_state and w.inputs_once[0] and not sampling:
+        if n > 0 and inputs_once(w) and not sampling:
             copy(w.u_end, w.u)  # the inputs (and w.xd) at t are the last step's end values
         else:
             ok &= stage_inputs(t, x, z, p, t0, h, x0, w, n, w.u)
