@@ -195,7 +195,25 @@ def test_continuation_in_frequency_finds_the_folds_of_a_hardening_duffing_oscill
     assert stable[0] and stable[-1] and not stable.all()
 
 
+def test_stop_at_a_fold_ends_one_point_past_the_first_fold_of_the_full_branch():
+    system = System("duffing", (Variable("x", "m"), Variable("v", "m/s")), DuffingParams(w=0.9),
+                    modes=(Mode("smooth", duffing),))
+    common = dict(period=lambda s: 2 * np.pi / s.params.w, bounds=(0.8, 1.6), step=0.05, max_step=0.2,
+                  unit="rad/s", max_points=120)
+    full = continue_orbit(system, [0.0, 0.0], "w", **common)
+    stopped = continue_orbit(system, [0.0, 0.0], "w", stop_at=("fold",), **common)
+    assert len(stopped.folds) == 1 and stopped.stop_reason.startswith("stopped at the fold at w = ")
+    # the same steps up to there: the same fold, to the bit, located between the last two points
+    fold = stopped.folds[0].parameter
+    assert fold == full.folds[0].parameter
+    n = len(stopped.orbits)
+    assert n < len(full.orbits) and np.array_equal(stopped.parameter, full.parameter[:n])
+    assert np.max(stopped.parameter) <= fold and full.parameter[n] < full.parameter[n - 1]  # past the turn
+
+
 def test_bad_input_names_the_field():
+    with pytest.raises(ConfigError, match="stop_at"):
+        continue_orbit(oscillator(), [0.0, 0.0], "a", period=1.0, bounds=(0.0, 1.0), stop_at=("cusp",))
     with pytest.raises(ConfigError, match="parameter"):
         continue_orbit(oscillator(), [0.0, 0.0], "stiffness", period=1.0, bounds=(0.0, 1.0))
     with pytest.raises(ConfigError, match="bounds"):

@@ -19,6 +19,9 @@ on orbits of the side that does not touch the guard. The multiplier tests are ap
 points with the same events per period: across a grazing the monodromy jumps, and a multiplier that
 jumps past -1 there belongs to the grazing, not to a period doubling.
 
+With ``stop_at`` the continuation ends at the first point of the named kinds, one point past it
+(following a branch down to its fold, or a period-doubling cascade one doubling at a time).
+
 The section time ``t0`` of a forced orbit moves when an event comes within 2 % of a period of it: the
 orbit is then restarted at the middle of its longest event-free interval, since an event at the
 section makes the flow's end point non-smooth in the unknowns.
@@ -27,7 +30,7 @@ section makes the flow's end point non-smooth in the unknowns.
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -119,6 +122,7 @@ class _Settings:
     locate_tol: float
     bounds: tuple[float, float]
     scale: np.ndarray  # of each unknown and of the parameter (the last), for the arclength
+    stop_at: tuple[str, ...] = ()  # kinds of special point (KINDS) that end the continuation
 
 
 @dataclass(frozen=True)
@@ -305,7 +309,7 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
                    step: float = 0.01, max_step: float | None = None, min_step: float = 1e-6,
                    max_points: int = 200, direction: int = 1, unit: str = "1", t0: float = 0.0, shift=None,
                    mode0: str | None = None, z0=None, tol: float = 1e-10, max_iter: int = 12, rtol: float = 1e-11,
-                   atol: float = 1e-12, locate_tol: float = 1e-9) -> Continuation:
+                   atol: float = 1e-12, locate_tol: float = 1e-9, stop_at: Collection[str] = ()) -> Continuation:
     """Pseudo-arclength continuation of a periodic orbit in the parameter ``parameter``.
 
     Parameters
@@ -346,12 +350,17 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
         Integration tolerances.
     locate_tol : float
         Tolerance of the located points (in the parameter for grazings, in arclength otherwise).
+    stop_at : collection of str
+        Kinds of special point (``"fold"``, ``"period doubling"``, ``"neimark-sacker"``,
+        ``"grazing"``) at the first of which the continuation ends, one point past it; a fold
+        also ends it where the parameter turns but the fold could not be located.
 
     Returns
     -------
     Continuation
         The points, the located special points, and why it stopped.
     """
+    stop_at = _stop_kinds(stop_at)
     if direction not in (-1, 1):
         raise ConfigError("direction", direction, "-1 or +1")
     if set_parameter is None:
@@ -385,7 +394,7 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
                             system=system, problem=prob)
     y = np.concatenate([x, [value]])
     settings = _Settings(step, 10 * step if max_step is None else max_step, min_step, max_points, tol, max_iter,
-                         locate_tol, (lo, hi), _scale(prob, y))
+                         locate_tol, (lo, hi), _scale(prob, y), stop_at)
     tau = _tangent(prob.jacobian(x, value)[1], None, settings.scale)
     if np.sign(tau[n]) != direction and tau[n] != 0:
         tau = -tau
@@ -393,7 +402,8 @@ def continue_orbit(system: System, x0, parameter: str, *, period: float | Callab
 
 
 def switch_branch(branch: Continuation, point: PeriodDoubling, *, max_points: int | None = None,
-                  bounds: tuple[float, float] | None = None, step: float | None = None) -> Continuation:
+                  bounds: tuple[float, float] | None = None, step: float | None = None,
+                  stop_at: Collection[str] | None = None) -> Continuation:
     """The period-doubled branch born at ``point``, a period doubling located on ``branch``.
 
     The doubled problem (period 2T, shift doubled) has the period-T orbit as a solution too, and at the
@@ -407,8 +417,9 @@ def switch_branch(branch: Continuation, point: PeriodDoubling, *, max_points: in
         The branch the point was located on (its problem and settings are reused).
     point : PeriodDoubling
         One of ``branch.period_doublings``.
-    max_points, bounds, step : optional
-        Override the branch's settings.
+    max_points, bounds, step, stop_at : optional
+        Override the branch's settings (``stop_at`` as for :func:`continue_orbit`:
+        ``("period doubling",)`` follows a cascade one doubling at a time).
 
     Returns
     -------
@@ -425,9 +436,26 @@ def switch_branch(branch: Continuation, point: PeriodDoubling, *, max_points: in
     y = np.concatenate([doubled.unknowns_of(orbit.x0, 2.0 * T), [point.parameter]])
     old = branch.settings
     settings = replace(old, max_points=max_points or old.max_points, bounds=bounds or old.bounds,
-                       step=step or old.step, scale=_scale(doubled, y))
+                       step=step or old.step, scale=_scale(doubled, y),
+                       stop_at=old.stop_at if stop_at is None else _stop_kinds(stop_at))
     tau = np.concatenate([doubled.unknowns_of(point.eigenvector, 0.0), [0.0]]) / settings.scale
     return _follow(doubled, y, tau / np.linalg.norm(tau), settings, branch.unit)
+
+
+def _stop_kinds(stop_at: Collection[str]) -> tuple[str, ...]:
+    kinds = (stop_at,) if isinstance(stop_at, str) else tuple(stop_at)
+    unknown = [k for k in kinds if k not in KINDS]
+    if unknown:
+        raise ConfigError("stop_at", unknown, f"kinds among {', '.join(repr(k) for k in KINDS)}")
+    return kinds
+
+
+def _stop_reason(found: dict, stop_at: tuple[str, ...], name: str) -> str:
+    """Why the continuation ends at a located point of a kind in ``stop_at`` ("" if none is)."""
+    for kind in stop_at:
+        if found[KINDS[kind]]:
+            return f"stopped at the {kind} at {name} = {found[KINDS[kind]][0].parameter:.12g}"
+    return ""
 
 
 def _follow(prob: _Problem, y: np.ndarray, tau: np.ndarray, s: _Settings, unit: str) -> Continuation:
@@ -441,8 +469,13 @@ def _follow(prob: _Problem, y: np.ndarray, tau: np.ndarray, s: _Settings, unit: 
     ds = s.step
     n_jumps = 0
     located_from = -1
+    turned = ""  # why a fold in stop_at ended it without a located fold
     reason = f"reached {s.max_points} points"
     while len(orbits) < s.max_points:
+        stop = _stop_reason(found, s.stop_at, name)
+        if stop:
+            reason = stop
+            break
         # a step that would leave the bounds ends on them: the system is not evaluated outside them
         p_next = y[n] + ds * s.scale[n] * tau[n]
         bound = hi if p_next > hi else lo if p_next < lo else None
@@ -482,13 +515,19 @@ def _follow(prob: _Problem, y: np.ndarray, tau: np.ndarray, s: _Settings, unit: 
                 ds /= 2  # approach a change of the events in short steps: a long one may land on another branch
                 continue
             tau_new = _tangent(prob.jacobian(y_new[:n], y_new[n])[1], tau, s.scale)
+            n_folds = len(found["folds"])
             _detect(prob, found, y, tau, ds, orbits[-1], y_new, orbit_new, tau_new, s, autonomous)
+            if "fold" in s.stop_at and tau_new[n] * tau[n] < 0 and len(found["folds"]) == n_folds:
+                turned = f"{name} turned between {y[n]:.12g} and {y_new[n]:.12g} (the fold not located)"
         orbits.append(orbit_new)
         values.append(y_new[n])
         arc.append(arc[-1] + ds)
         y, tau = y_new, tau_new
         if bound is not None and y_new is not None:
             reason = f"reached the bound {name} = {y[n]:.12g}"
+            break
+        if turned:
+            reason = turned
             break
         moved = prob.retimed(y[:n], y[n], orbit_new.event_t)
         if moved is not None:
@@ -499,6 +538,8 @@ def _follow(prob: _Problem, y: np.ndarray, tau: np.ndarray, s: _Settings, unit: 
                 tau = -tau
         if its <= 3:
             ds = min(ds * 1.5, s.max_step)
+    if len(orbits) >= s.max_points:
+        reason = _stop_reason(found, s.stop_at, name) or reason
     system = prob.system
     return Continuation(name, unit, np.array(values), orbits, np.array(arc), found["folds"], found["grazings"],
                         reason, system.state_names, tuple(v.unit for v in system.states), system,

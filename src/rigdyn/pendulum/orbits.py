@@ -301,7 +301,7 @@ class RotationFold:
     start : RotatingOrbit or None
         The stable rotation the branch starts from (None: no rotation found at any start amplitude).
     branch : rigdyn.analysis.continuation.Continuation or None
-        The branch from the start down to the fold and a point or two beyond it, as
+        The branch from the start down to the fold and one point beyond it, as
         :func:`rigdyn.analysis.continuation.continue_orbit` gives it: parameter ``p`` [1], each orbit's
         ``x0`` the full state at forcing phase 0 [rad, rad/s, s, s, rad, rad/s, rad/s^2], its
         ``multipliers`` those of (theta, omega).
@@ -327,7 +327,7 @@ FOLD_STEP = 0.03  # initial arclength step of the fold's continuation, in the sc
 
 def rotation_fold(pendulum: PendulumParams, w: float, *, p_from: float | Sequence[float] = 0.2, direction: int = 1,
                   p_min: float = 0.0, step: float = FOLD_STEP, max_step: float | None = None,
-                  points_per_run: int = 4, max_points: int = 200, tol: float = 1e-8, rtol: float = 1e-9,
+                  max_points: int = 200, tol: float = 1e-8, rtol: float = 1e-9,
                   atol: float = 1e-10, locate_tol: float = 1e-3) -> RotationFold:
     """The fold in p of the period-1 rotation at the frequency ratio ``w``: where the rotation is born.
 
@@ -336,9 +336,8 @@ def rotation_fold(pendulum: PendulumParams, w: float, *, p_from: float | Sequenc
     :func:`rigdyn.analysis.continuation.continue_orbit` on the pendulum's :class:`rigdyn.System`
     (unknowns theta and omega; theta and the forcing phase advance by 2 pi per forcing period) until
     dp/ds changes sign: the fold, where a Floquet multiplier passes +1. Below it no period-1 rotation
-    exists. The continuation runs ``points_per_run`` points at a time, each run starting where the
-    last ended, so that it stops within a few points of the fold instead of following the unstable
-    branch back up to the start.
+    exists. The continuation stops one point past the fold (``stop_at``), instead of following the
+    unstable branch back up to the start.
 
     Parameters
     ----------
@@ -358,8 +357,6 @@ def rotation_fold(pendulum: PendulumParams, w: float, *, p_from: float | Sequenc
         :func:`~rigdyn.analysis.continuation.continue_orbit` (theta and omega divided by their
         largest magnitudes along the orbit, p as it is); ``max_step`` defaults to ``3 * step``.
         Short steps keep the fold's secant search short.
-    points_per_run : int
-        Points of each run of the continuation (>= 2).
     max_points : int
         Points of the branch at most.
     tol : float
@@ -377,8 +374,6 @@ def rotation_fold(pendulum: PendulumParams, w: float, *, p_from: float | Sequenc
         ``p`` and ``multipliers`` NaN, and ``stop_reason`` saying why, when no fold was located
         (no stable rotation at any ``p_from``, or the continuation ended before a fold).
     """
-    if points_per_run < 2:
-        raise ConfigError("points_per_run", points_per_run, "an integer >= 2")
     starts = (p_from,) if np.ndim(p_from) == 0 else tuple(p_from)
     none = np.full(2, np.nan, dtype=complex)
     start = None
@@ -404,35 +399,12 @@ def rotation_fold(pendulum: PendulumParams, w: float, *, p_from: float | Sequenc
     system = pendulum_system(pendulum, forcing)
     shift = np.zeros(system.n_states)
     shift[[THETA, FORCING]] = TWO_PI * direction, TWO_PI
-    max_step = 3 * step if max_step is None else max_step
-    x, p, ds = initial_state(start.theta0, start.omega0, forcing), p_start, step
-    parameter, orbits, arclength, folds = [], [], [], []
-    reason = f"reached {max_points} points"
-    while True:
-        run = continue_orbit(set_p(system, p), x, "p", value=p, set_parameter=set_p, unknowns=[THETA, OMEGA],
-                             shift=shift, period=1.0 / forcing.frequency, bounds=(p_min, p), step=ds,
-                             max_step=max_step, max_points=points_per_run, direction=-1, tol=tol, rtol=rtol,
-                             atol=atol, locate_tol=locate_tol)
-        first = 1 if orbits else 0  # a later run starts on the last point of the one before
-        offset = arclength[-1] if arclength else 0.0
-        parameter += list(run.parameter[first:])
-        orbits += run.orbits[first:]
-        arclength += list(offset + run.arclength[first:])
-        reason = run.stop_reason
-        if run.folds:
-            folds = run.folds[:1]
-            break
-        if len(run.orbits) < points_per_run or np.any(np.diff(run.parameter) > 0):
-            break  # left the bounds, or the corrector failed, or p turned without a located fold
-        if len(orbits) >= max_points:
-            reason = f"reached {max_points} points without a fold"
-            break
-        x, p, ds = run.orbits[-1].x0, float(run.parameter[-1]), float(run.arclength[-1] - run.arclength[-2])
-    keep = int(np.argmin(parameter)) + 2 if folds else len(orbits)  # down to the fold and a point beyond
-    branch = Continuation("p", "1", np.array(parameter[:keep]), orbits[:keep], np.array(arclength[:keep]),
-                          folds=folds, stop_reason=reason if not folds else "located the fold",
-                          state_names=system.state_names, state_units=tuple(s.unit for s in system.states),
-                          system=system)
-    if not folds:
-        return RotationFold(float(w), math.nan, none, start, branch, reason)
-    return RotationFold(float(w), folds[0].parameter, folds[0].orbit.multipliers, start, branch, "located the fold")
+    branch = continue_orbit(set_p(system, p_start), initial_state(start.theta0, start.omega0, forcing), "p",
+                            value=p_start, set_parameter=set_p, unknowns=[THETA, OMEGA], shift=shift,
+                            period=1.0 / forcing.frequency, bounds=(p_min, p_start), step=step,
+                            max_step=3 * step if max_step is None else max_step, max_points=max_points, direction=-1,
+                            tol=tol, rtol=rtol, atol=atol, locate_tol=locate_tol, stop_at=("fold",))
+    if not branch.folds:
+        return RotationFold(float(w), math.nan, none, start, branch, branch.stop_reason)
+    fold = branch.folds[0]
+    return RotationFold(float(w), fold.parameter, fold.orbit.multipliers, start, branch, branch.stop_reason)
