@@ -330,3 +330,13 @@ def test_the_period_one_bounce_period_doubles_where_the_impact_map_says():
     # a genuine period-2 orbit: its state after one forcing period is another point
     half = solve(ball, beyond[0].x0, (beyond[0].t0, beyond[0].t0 + T), save_at=[beyond[0].t0 + T]).x[-1]
     assert np.max(np.abs(half - beyond[0].x0)) > 1e-6
+    # the cascade one doubling at a time (stop_at, which the next switch keeps): period 2 doubles at
+    # a2, period 4 at a3, and the first ratio (a2 - a1) / (a3 - a2) is already near Feigenbaum's 4.669
+    two = switch_branch(branch, pd, step=0.02, bounds=(0.012, 0.02), max_points=80, stop_at=("period doubling",))
+    assert two.stop_reason.startswith("stopped at the period doubling") and len(two.period_doublings) == 1
+    pd4 = two.period_doublings[0]
+    four = switch_branch(two, pd4, step=0.02, max_points=80)
+    assert four.stop_reason.startswith("stopped at the period doubling"), four.stop_reason
+    assert all(o.n_events == 4 and o.period == pytest.approx(4 * T) for o in four.orbits)
+    a1, a2, a3 = pd.parameter, pd4.parameter, four.period_doublings[0].parameter
+    assert a1 < a2 < a3 and abs((a2 - a1) / (a3 - a2) / 4.669 - 1) < 0.05, (a1, a2, a3)
