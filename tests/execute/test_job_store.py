@@ -89,6 +89,16 @@ def test_a_store_of_another_job_is_refused_and_left_intact(tmp_path, other):
     assert _snapshot(tmp_path) == before
 
 
+def test_the_refusal_shows_where_two_long_values_differ():
+    from rigdyn.execute.store import _change
+
+    old = "rigdyn.execute.parameter_map._map_chunk(rigdyn.scenarios.drill_stick_slip_map.run_grid)"
+    said = _change(old, old.replace("run_grid", "run_members"))
+    before, after = said.split(" -> ")
+    assert before.endswith("run_grid)'") and after.endswith("run_members)'") and len(said) < 90
+    assert _change(1.0, 2.0) == "1.0 -> 2.0"
+
+
 def test_the_refusal_says_what_changed(tmp_path):
     run_job(draw_job(), store=tmp_path, executor=LocalExecutor(1))
     with pytest.raises(ConfigError, match=r"config.scale 1.0 -> 2.0"):

@@ -296,13 +296,22 @@ def _difference(stored: Mapping[str, Any], current: Mapping[str, Any]) -> str:
     for key in sorted(set(stored) | set(current)):
         old, new = stored.get(key), current.get(key)
         if key == "config" and isinstance(old, dict) and isinstance(new, dict):
-            changes += [f"config.{k} {_short(old.get(k))} -> {_short(new.get(k))}"
+            changes += [f"config.{k} {_change(old.get(k), new.get(k))}"
                         for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k)]
         elif old != new:
-            changes.append(f"{key} {_short(old)} -> {_short(new)}")
+            changes.append(f"{key} {_change(old, new)}")
     return "; ".join(changes[:3]) + ("; ..." if len(changes) > 3 else "") or "its identity"
 
 
-def _short(value: Any, limit: int = 40) -> str:
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
+def _change(old: Any, new: Any, limit: int = 40) -> str:
+    """``old -> new``, each cut to ``limit`` characters around where the two first differ (two
+    long names of functions in one module differ only after their common start)."""
+    a, b = repr(old), repr(new)
+    common = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), min(len(a), len(b)))
+    start = max(0, common - 20) if max(len(a), len(b)) > limit else 0
+
+    def cut(text: str) -> str:
+        part = ("..." if start else "") + text[start:]
+        return part if len(part) <= limit else part[: limit - 3] + "..."
+
+    return f"{cut(a)} -> {cut(b)}"
