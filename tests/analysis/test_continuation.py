@@ -163,6 +163,12 @@ def test_continuation_in_the_amplitude_locates_the_grazing():
     assert ds["grazing_a"].values[0] == pytest.approx(a_graze, abs=1e-6)
     assert all("units" in ds[v].attrs and "long_name" in ds[v].attrs for v in ds.variables)
     assert ds.attrs["system"] == "impact_oscillator" and ds.attrs["stop_reason"].startswith("reached the bound")
+    # stopped at the grazing: the same grazing, and no point beyond the first with an impact
+    stopped = continue_orbit(system, [0.0, 0.0], "a", period=2 * np.pi / w, bounds=(0.1, 0.5), step=0.05,
+                             unit="m", stop_at="grazing")
+    assert stopped.stop_reason.startswith("stopped at the grazing at a = ")
+    assert stopped.grazings[0].parameter == graze.parameter and len(stopped.orbits) < len(branch.orbits)
+    assert sum(o.n_events > 0 for o in stopped.orbits) <= 1
 
 
 @dataclass(frozen=True)
