@@ -471,10 +471,10 @@ def _follow(prob: _Problem, y: np.ndarray, tau: np.ndarray, s: _Settings, unit: 
     located_from = -1
     turned = ""  # why a fold in stop_at ended it without a located fold
     reason = f"reached {s.max_points} points"
-    while len(orbits) < s.max_points:
+    while True:
         stop = _stop_reason(found, s.stop_at, name)
-        if stop:
-            reason = stop
+        if stop or len(orbits) >= s.max_points:
+            reason = stop or reason
             break
         # a step that would leave the bounds ends on them: the system is not evaluated outside them
         p_next = y[n] + ds * s.scale[n] * tau[n]
@@ -515,9 +515,8 @@ def _follow(prob: _Problem, y: np.ndarray, tau: np.ndarray, s: _Settings, unit: 
                 ds /= 2  # approach a change of the events in short steps: a long one may land on another branch
                 continue
             tau_new = _tangent(prob.jacobian(y_new[:n], y_new[n])[1], tau, s.scale)
-            n_folds = len(found["folds"])
             _detect(prob, found, y, tau, ds, orbits[-1], y_new, orbit_new, tau_new, s, autonomous)
-            if "fold" in s.stop_at and tau_new[n] * tau[n] < 0 and len(found["folds"]) == n_folds:
+            if "fold" in s.stop_at and tau_new[n] * tau[n] < 0 and not found["folds"]:
                 turned = f"{name} turned between {y[n]:.12g} and {y_new[n]:.12g} (the fold not located)"
         orbits.append(orbit_new)
         values.append(y_new[n])
@@ -538,8 +537,6 @@ def _follow(prob: _Problem, y: np.ndarray, tau: np.ndarray, s: _Settings, unit: 
                 tau = -tau
         if its <= 3:
             ds = min(ds * 1.5, s.max_step)
-    if len(orbits) >= s.max_points:
-        reason = _stop_reason(found, s.stop_at, name) or reason
     system = prob.system
     return Continuation(name, unit, np.array(values), orbits, np.array(arc), found["folds"], found["grazings"],
                         reason, system.state_names, tuple(v.unit for v in system.states), system,
